@@ -1,0 +1,53 @@
+//! The seam between the Lagrangian side (rods) and the Eulerian side (fluid).
+//!
+//! The time loop hands each backend the rods' positions and loads at time
+//! level n; the backend spreads them (53), advances the fluid (57)-(58) and
+//! returns the interpolated velocity U (59) and angular velocity W (60) at
+//! the same (old) positions. The loop never knows which backend it drives.
+
+use glam::DVec3;
+
+/// What one rod hands to the fluid for one step, all at time level n.
+#[derive(Clone, Copy, Debug)]
+pub struct RodCoupling<'a> {
+    /// Rod points X_k, unwrapped (they may leave the periodic box).
+    pub positions: &'a [DVec3],
+    /// Force density applied *to the fluid*, `-f_k` of (51), per unit s.
+    pub force: &'a [DVec3],
+    /// Torque density applied *to the fluid*, `-n_k` of (52), per unit s.
+    pub torque: &'a [DVec3],
+    /// Lagrangian mesh width Δs.
+    pub ds: f64,
+    /// Physical width c of the δ kernel (36).
+    pub delta_width: f64,
+}
+
+/// What the fluid hands back for one rod: U_k (59) and W_k (60).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RodVelocity {
+    pub u: Vec<DVec3>,
+    pub w: Vec<DVec3>,
+}
+
+/// Scalar summaries of the fluid state for diagnostics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidSummary {
+    /// ½ ρ Σ |u|² h³.
+    pub kinetic_energy: f64,
+    /// max over the grid of |u|.
+    pub max_speed: f64,
+}
+
+pub trait FluidBackend {
+    /// A short human-readable name, recorded in run.json ("cpu (f64, 2 threads)").
+    fn describe(&self) -> String;
+
+    /// Advance u^n → u^{n+1} under the rods' loads and return, for each rod
+    /// in order, U and W interpolated from u^{n+1} at the old positions.
+    /// `out` is resized to match `rods`.
+    fn step(&mut self, rods: &[RodCoupling<'_>], out: &mut Vec<RodVelocity>) -> anyhow::Result<()>;
+
+    /// Kinetic energy and max speed of the current velocity field. Only
+    /// called on diagnostic steps, so it may cost a pass over the grid.
+    fn summary(&self) -> FluidSummary;
+}
