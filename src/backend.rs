@@ -51,3 +51,32 @@ pub trait FluidBackend {
     /// called on diagnostic steps, so it may cost a pass over the grid.
     fn summary(&self) -> FluidSummary;
 }
+
+/// Which backend a run asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendKind {
+    /// A hardware GPU when there is one, else the CPU backend.
+    Auto,
+    /// The f64 CPU backend (rustfft + rayon).
+    Cpu,
+    /// The wgpu backend (also on a software adapter such as lavapipe).
+    Gpu,
+}
+
+/// Build the backend a validated scene runs on.
+pub fn create(kind: BackendKind, scene: &crate::scene::Scene) -> anyhow::Result<Box<dyn FluidBackend>> {
+    let params = crate::fluid::FluidParams {
+        grid: scene.grid(),
+        density: scene.fluid.density,
+        viscosity: scene.fluid.viscosity,
+        dt: scene.time.dt,
+    };
+    match kind {
+        // No GPU backend is compiled into this version, so auto is the CPU.
+        BackendKind::Auto | BackendKind::Cpu => Ok(Box::new(crate::fluid::CpuFluid::new(params))),
+        BackendKind::Gpu => anyhow::bail!(
+            "--backend gpu: this build of ibrod has no GPU backend yet; use --backend cpu (or auto)"
+        ),
+    }
+}

@@ -6,6 +6,7 @@
 //! (spread, solve, interpolate) → rod update. See `../shared/DESIGN.md`.
 
 pub mod backend;
+pub mod bench;
 pub mod fluid;
 pub mod output;
 pub mod rod;

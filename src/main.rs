@@ -1,1 +1,197 @@
-fn main() {}
+//! The `ibrod` command line: parse, call the library, report.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use ibrod::backend::BackendKind;
+use ibrod::output::{RunDir, slug};
+use ibrod::scene::{BUILTIN, Scene, steps_for};
+use ibrod::sim::{Progress, RunInfo, Simulation};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Instant, SystemTime};
+
+#[derive(Parser)]
+#[command(name = "ibrod", version, about = "Elastic rods with twist and bend in a viscous fluid (generalized IB method)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene: a built-in name (see `ibrod scenes`) or a path to a TOML file.
+    Run {
+        /// Scene name or file.
+        #[arg(default_value = "quick")]
+        scene: String,
+        /// Output directory (default: ./runs/<scene>-<start time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Fluid backend.
+        #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+        backend: BackendKind,
+        /// Stop at this simulated time (s) instead of the scene's time.end.
+        #[arg(long, conflicts_with = "steps")]
+        end: Option<f64>,
+        /// Take exactly this many steps.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Write into a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+    },
+    /// List the built-in scenes.
+    Scenes,
+    /// Version and available backends.
+    Info,
+    /// Measure ms per step of a backend on a twisted ring at several grid sizes.
+    Bench {
+        #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+        backend: BackendKind,
+        /// Grid sizes N (N³ cells), comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "32,64")]
+        cells: Vec<usize>,
+        /// Rod points per size, comma separated (default: 100·N/32, as in the paper's Table 3).
+        #[arg(long, value_delimiter = ',')]
+        points: Vec<usize>,
+        /// Timed steps per size (after 3 warm-up steps).
+        #[arg(long, default_value_t = 20)]
+        steps: usize,
+        /// Also write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run { scene, out, backend, end, steps, force } => run(&scene, out, backend, end, steps, force),
+        Command::Scenes => {
+            scenes();
+            Ok(())
+        }
+        Command::Info => {
+            info();
+            Ok(())
+        }
+        Command::Bench { backend, cells, points, steps, json } => {
+            ibrod::bench::run(backend, &cells, &points, steps, json.as_deref())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn scenes() {
+    for (key, text) in BUILTIN {
+        match Scene::from_toml(text, key) {
+            Ok(s) => println!(
+                "{key:<14} {:>4}³  n_r = {:<4} Δt = {:<8} end = {:<6} {}",
+                s.domain.cells, s.rod[0].points, s.time.dt, s.time.end, s.name
+            ),
+            Err(e) => println!("{key:<14} (invalid: {e})"),
+        }
+    }
+}
+
+fn info() {
+    println!("ibrod {}", env!("CARGO_PKG_VERSION"));
+    println!("backends:");
+    println!("  cpu   f64, rustfft/realfft, {} rayon threads (set RAYON_NUM_THREADS to change)", rayon::current_num_threads());
+    println!("  gpu   not in this build yet (wgpu kernels come with the GPU backend); --backend auto uses cpu");
+}
+
+fn run(
+    scene_arg: &str,
+    out: Option<PathBuf>,
+    backend: BackendKind,
+    end: Option<f64>,
+    steps: Option<u64>,
+    force: bool,
+) -> Result<()> {
+    let (key, scene) = Scene::load(scene_arg)?;
+    let steps = match (steps, end) {
+        (Some(n), _) => n,
+        (None, Some(t)) => {
+            if !(t.is_finite() && t > 0.0) {
+                anyhow::bail!("--end {t}: must be a finite time > 0 s");
+            }
+            steps_for(t, scene.time.dt)
+        }
+        (None, None) => scene.steps(),
+    };
+    let started = SystemTime::now();
+    let out = out.unwrap_or_else(|| {
+        let stamp = humantime::format_rfc3339_seconds(started).to_string().replace([':', '-'], "");
+        PathBuf::from("runs").join(format!("{}-{}", slug(&key), stamp.trim_end_matches('Z')))
+    });
+    for w in scene.warnings() {
+        eprintln!("warning: {w}");
+    }
+    let fluid = ibrod::backend::create(backend, &scene)?;
+    let backend_name = fluid.describe();
+    let mut dir = RunDir::create(&out, force)?;
+    let mut sim = Simulation::new(&scene, fluid);
+    let mut info = RunInfo {
+        ibrod_version: env!("CARGO_PKG_VERSION").into(),
+        scene_key: key.clone(),
+        scene: sim.scene.clone(),
+        backend: backend_name.clone(),
+        started: humantime::format_rfc3339_seconds(started).to_string(),
+        finished: None,
+        status: "running".into(),
+        steps_requested: steps,
+        steps_done: 0,
+        time_reached: 0.0,
+        wall_seconds: 0.0,
+        steps_per_second: 0.0,
+        warnings: scene.warnings(),
+        length_drift: None,
+    };
+    println!("ibrod: scene '{key}' ({}), {steps} steps on {backend_name}", scene.name);
+    println!("ibrod: writing to {}", out.display());
+
+    let interactive = std::io::stderr().is_terminal();
+    let bar = if interactive {
+        let b = ProgressBar::new(steps);
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} steps  t = {msg} s  {per_sec}  ETA {eta}")
+                .expect("valid template"),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let t0 = Instant::now();
+    let mut last_log = Instant::now();
+    let mut report = |p: &Progress| {
+        if let Some(b) = &bar {
+            b.set_position(p.step);
+            b.set_message(format!("{:.2}", p.time));
+        } else if last_log.elapsed().as_secs_f64() >= 10.0 || p.step == p.steps {
+            last_log = Instant::now();
+            let rate = p.step as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+            let eta = (p.steps - p.step) as f64 / rate.max(1e-9);
+            eprintln!("step {}/{}  t = {:.3} s  {rate:.1} steps/s  ETA {eta:.0} s", p.step, p.steps, p.time);
+        }
+    };
+    let result = ibrod::sim::run(&mut sim, &mut dir, &mut info, steps, &mut report);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let drift = info.length_drift.unwrap_or(0.0) * 100.0;
+    println!(
+        "ibrod: {} steps to t = {:.4} s in {:.1} s ({:.1} steps/s); rod length changed by {drift:+.3}%",
+        info.steps_done, info.time_reached, info.wall_seconds, info.steps_per_second
+    );
+    println!("ibrod: outputs in {}", out.display());
+    result.with_context(|| format!("every output up to the stop is in {}", out.display()))
+}

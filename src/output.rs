@@ -1,1 +1,170 @@
-//! File formats of a run directory.
+//! The files of a run directory: diagnostics.csv, rod/<step>.csv, run.json.
+//!
+//! Every writer flushes what it has written before returning, so a run that
+//! stops (blow-up, Ctrl-C, crash) leaves every row and snapshot it reported.
+
+use crate::rod::Rod;
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// One row of diagnostics.csv (DESIGN.md §1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Diagnostics {
+    pub step: u64,
+    pub time: f64,
+    pub length: f64,
+    pub elastic_energy: f64,
+    pub kinetic_energy: f64,
+    pub max_speed: f64,
+    pub cfl: f64,
+    pub twist: f64,
+    pub writhe: f64,
+    pub link: f64,
+    pub min_distance: f64,
+}
+
+pub const DIAGNOSTICS_HEADER: &str =
+    "step,time,length,elastic_energy,kinetic_energy,max_speed,cfl,twist,writhe,link,min_distance";
+
+pub const ROD_HEADER: &str = "x,y,z,d1x,d1y,d1z,d2x,d2y,d2z,d3x,d3y,d3z";
+
+impl Diagnostics {
+    fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            self.step,
+            self.time,
+            self.length,
+            self.elastic_energy,
+            self.kinetic_energy,
+            self.max_speed,
+            self.cfl,
+            self.twist,
+            self.writhe,
+            self.link,
+            self.min_distance
+        )
+    }
+}
+
+/// A run's output directory.
+pub struct RunDir {
+    pub path: PathBuf,
+    diagnostics: BufWriter<File>,
+}
+
+impl RunDir {
+    /// Create `path` (and parents). Refuses a non-empty directory unless
+    /// `force`, so an earlier run's results are never overwritten by accident.
+    pub fn create(path: &Path, force: bool) -> Result<RunDir> {
+        if path.exists() {
+            if !path.is_dir() {
+                anyhow::bail!("output path {} exists and is not a directory", path.display());
+            }
+            let non_empty = fs::read_dir(path)
+                .with_context(|| format!("cannot list output directory {}", path.display()))?
+                .next()
+                .is_some();
+            if non_empty && !force {
+                anyhow::bail!(
+                    "output directory {} is not empty; choose another --out or pass --force to overwrite its files",
+                    path.display()
+                );
+            }
+        }
+        fs::create_dir_all(path.join("rod"))
+            .with_context(|| format!("cannot create output directory {}", path.display()))?;
+        let file = File::create(path.join("diagnostics.csv"))
+            .with_context(|| format!("cannot create {}", path.join("diagnostics.csv").display()))?;
+        let mut diagnostics = BufWriter::new(file);
+        writeln!(diagnostics, "{DIAGNOSTICS_HEADER}")?;
+        diagnostics.flush()?;
+        Ok(RunDir { path: path.to_path_buf(), diagnostics })
+    }
+
+    pub fn write_diagnostics(&mut self, d: &Diagnostics) -> Result<()> {
+        writeln!(self.diagnostics, "{}", d.csv_row())?;
+        self.diagnostics.flush().context("cannot write diagnostics.csv")?;
+        Ok(())
+    }
+
+    pub fn rod_snapshot_path(&self, step: u64) -> PathBuf {
+        self.path.join("rod").join(format!("{step:08}.csv"))
+    }
+
+    pub fn write_rod(&self, step: u64, rod: &Rod) -> Result<()> {
+        let path = self.rod_snapshot_path(step);
+        write_rod_csv(&path, rod).with_context(|| format!("cannot write {}", path.display()))
+    }
+
+    /// run.json, rewritten whole each time (at start and at the end).
+    pub fn write_run_json<T: Serialize>(&self, info: &T) -> Result<()> {
+        let path = self.path.join("run.json");
+        let tmp = self.path.join("run.json.tmp");
+        fs::write(&tmp, serde_json::to_string_pretty(info)? + "\n")?;
+        fs::rename(&tmp, &path).with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(())
+    }
+}
+
+/// Rod snapshot: one row per point, full f64 precision (Rust's shortest
+/// round-trip formatting, so parsing the file gives back the same bits).
+pub fn write_rod_csv(path: &Path, rod: &Rod) -> Result<()> {
+    let mut w = BufWriter::new(File::create(path)?);
+    writeln!(w, "{ROD_HEADER}")?;
+    for (x, d) in rod.x.iter().zip(&rod.triad) {
+        let (a, b, c) = (d.x_axis, d.y_axis, d.z_axis);
+        writeln!(
+            w,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            x.x, x.y, x.z, a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z
+        )?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Parse a rod snapshot back: (positions, triads).
+pub fn read_rod_csv(path: &Path) -> Result<(Vec<glam::DVec3>, Vec<glam::DMat3>)> {
+    let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    if header != ROD_HEADER {
+        anyhow::bail!("{}: header is '{header}', expected '{ROD_HEADER}'", path.display());
+    }
+    let mut xs = Vec::new();
+    let mut ds = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|s| s.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("{} line {}: not a number", path.display(), i + 2))?;
+        if v.len() != 12 {
+            anyhow::bail!("{} line {}: {} columns, expected 12", path.display(), i + 2, v.len());
+        }
+        xs.push(glam::DVec3::new(v[0], v[1], v[2]));
+        ds.push(glam::DMat3::from_cols(
+            glam::DVec3::new(v[3], v[4], v[5]),
+            glam::DVec3::new(v[6], v[7], v[8]),
+            glam::DVec3::new(v[9], v[10], v[11]),
+        ));
+    }
+    Ok((xs, ds))
+}
+
+/// A filesystem-friendly slug of a scene name.
+pub fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for ch in s.chars() {
+        if ch.is_ascii_alphanumeric() {
+            out.push(ch.to_ascii_lowercase());
+        } else if !out.ends_with('-') {
+            out.push('-');
+        }
+    }
+    out.trim_matches('-').to_string()
+}
