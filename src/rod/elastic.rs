@@ -1,8 +1,8 @@
 //! Rod elasticity: half-point triads (40)-(42), internal force and moment
 //! (43)-(50), applied loads (51)-(52), energy (9), and the update (59), (61)-(62).
 
-use super::Rod;
-use glam::DVec3;
+use super::{Material, Rod};
+use glam::{DMat3, DQuat, DVec3};
 
 /// Loads of one rod at one time level.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -17,6 +17,70 @@ pub struct Loads {
     pub half_moment: Vec<DVec3>,
 }
 
+/// Principal square root of the rotation `a` (41): same axis, half the angle,
+/// the half angle in (-π/2, π/2].
+///
+/// Goes through the unit quaternion q = (cos θ/2, sin θ/2 e) of `a`: choosing
+/// w >= 0 selects |θ| <= π, and (1 + w, v)/|(1 + w, v)| = (cos θ/4, sin θ/4 e)
+/// is then its root. No acos/asin of a rounded value is taken, so this stays
+/// accurate for θ ~ 1e-12 and continuous up to θ = π (where both roots are
+/// principal up to the sign of the axis and either is returned).
+pub fn rotation_sqrt_quat(a: &DMat3) -> DQuat {
+    let q = DQuat::from_mat3(a);
+    let q = if q.w < 0.0 { -q } else { q };
+    DQuat::from_xyzw(q.x, q.y, q.z, 1.0 + q.w).normalize()
+}
+
+/// [`rotation_sqrt_quat`] as a matrix.
+pub fn rotation_sqrt(a: &DMat3) -> DMat3 {
+    DMat3::from_quat(rotation_sqrt_quat(a))
+}
+
+/// D_{k+1/2} = sqrt(A) D_k with A = D_{k+1} D_k^T, (40)-(42).
+pub fn half_triad(dk: &DMat3, dk1: &DMat3) -> DMat3 {
+    let a = *dk1 * dk.transpose();
+    rotation_sqrt(&a) * *dk
+}
+
+/// Strains at one half point: the vectors whose components, weighted by the
+/// moduli, are (43)-(48) divided by the moduli.
+struct HalfStrain {
+    /// Half-point triad (42).
+    dh: DMat3,
+    /// (ΔD2/Δs·D3_h, ΔD3/Δs·D1_h, ΔD1/Δs·D2_h): bend/twist strains of (46)-(48).
+    kappa: DVec3,
+    /// (D1_h·ΔX/Δs, D2_h·ΔX/Δs, D3_h·ΔX/Δs - 1): shear/stretch strains of (43)-(45).
+    gamma: DVec3,
+}
+
+#[inline]
+fn half_strain(x0: DVec3, x1: DVec3, d0: &DMat3, d1: &DMat3, inv_ds: f64) -> HalfStrain {
+    let dh = half_triad(d0, d1);
+    let dd = (*d1 - *d0) * inv_ds;
+    let kappa = DVec3::new(
+        dd.y_axis.dot(dh.z_axis),
+        dd.z_axis.dot(dh.x_axis),
+        dd.x_axis.dot(dh.y_axis),
+    );
+    let dx = (x1 - x0) * inv_ds;
+    let gamma = DVec3::new(
+        dh.x_axis.dot(dx),
+        dh.y_axis.dot(dx),
+        dh.z_axis.dot(dx) - 1.0,
+    );
+    HalfStrain { dh, kappa, gamma }
+}
+
+#[inline]
+fn bend_moduli(m: &Material) -> DVec3 {
+    DVec3::new(m.a1, m.a2, m.a3)
+}
+
+#[inline]
+fn shear_moduli(m: &Material) -> DVec3 {
+    DVec3::new(m.b1, m.b2, m.b3)
+}
+
 impl Rod {
     pub fn points(&self) -> usize {
         self.x.len()
@@ -24,8 +88,51 @@ impl Rod {
 
     /// Compute all loads into `out` (resized), reusing its allocations.
     pub fn loads_into(&self, out: &mut Loads) {
-        let _ = out;
-        todo!("(40)-(52)")
+        let l = self.points();
+        debug_assert_eq!(self.triad.len(), l);
+        for v in [
+            &mut out.force,
+            &mut out.torque,
+            &mut out.half_force,
+            &mut out.half_moment,
+        ] {
+            v.resize(l, DVec3::ZERO);
+        }
+        if l == 0 {
+            return;
+        }
+        let inv_ds = 1.0 / self.ds;
+        let am = bend_moduli(&self.material);
+        let bm = shear_moduli(&self.material);
+        // First pass: F_{k+1/2}, N_{k+1/2}. ΔX/Δs is recomputed in the second
+        // pass instead of stored, so Loads keeps exactly its four public arrays.
+        for k in 0..l {
+            let k1 = if k + 1 == l { 0 } else { k + 1 };
+            let h = half_strain(
+                self.x[k],
+                self.x[k1],
+                &self.triad[k],
+                &self.triad[k1],
+                inv_ds,
+            );
+            // (49)-(50): Cartesian components, so values at different k can be
+            // differenced in (51)-(52).
+            out.half_force[k] = h.dh * (bm * h.gamma); // (43)-(45), (49)
+            out.half_moment[k] = h.dh * (am * h.kappa); // (46)-(48), (50)
+        }
+        // Second pass: (51)-(52).
+        let mut km = l - 1;
+        for k in 0..l {
+            let k1 = if k + 1 == l { 0 } else { k + 1 };
+            let fp = out.half_force[k];
+            let fm = out.half_force[km];
+            let dxp = (self.x[k1] - self.x[k]) * inv_ds;
+            let dxm = (self.x[k] - self.x[km]) * inv_ds;
+            out.force[k] = (fp - fm) * inv_ds; // (51)
+            out.torque[k] = (out.half_moment[k] - out.half_moment[km]) * inv_ds
+                + 0.5 * (dxp.cross(fp) + dxm.cross(fm)); // (52)
+            km = k;
+        }
     }
 
     pub fn loads(&self) -> Loads {
@@ -34,19 +141,53 @@ impl Rod {
         l
     }
 
-    /// Discrete elastic energy (9) at the half points, times Δs.
+    /// Discrete elastic energy (9) at the half points, times Δs: the strains
+    /// are exactly those of (43)-(48), so ∂E/∂X_k = Δs f_k holds to round-off.
     pub fn elastic_energy(&self) -> f64 {
-        todo!()
+        let l = self.points();
+        let inv_ds = 1.0 / self.ds;
+        let am = bend_moduli(&self.material);
+        let bm = shear_moduli(&self.material);
+        let mut e = 0.0;
+        for k in 0..l {
+            let k1 = (k + 1) % l;
+            let h = half_strain(
+                self.x[k],
+                self.x[k1],
+                &self.triad[k],
+                &self.triad[k1],
+                inv_ds,
+            );
+            e += (am * h.kappa).dot(h.kappa) + (bm * h.gamma).dot(h.gamma);
+        }
+        0.5 * self.ds * e
     }
 
     /// Σ |X_{k+1} - X_k|.
     pub fn length(&self) -> f64 {
-        todo!()
+        let l = self.points();
+        (0..l)
+            .map(|k| (self.x[(k + 1) % l] - self.x[k]).length())
+            .sum()
     }
 
     /// X += Δt U (59); D ← R(W/|W|, |W|Δt) D (61)-(62).
+    ///
+    /// R is built from the scaled axis W Δt through a unit quaternion, which is
+    /// exact at |W| = 0 (identity) and has no 0/0 at tiny |W|. Triads are not
+    /// re-orthonormalized: tests/rod.rs measures the drift of 1e5 random small
+    /// rotations (see `advance_orthonormality_drift`), which stays at the
+    /// round-off level.
     pub fn advance(&mut self, u: &[DVec3], w: &[DVec3], dt: f64) {
-        let _ = (u, w, dt);
-        todo!()
+        let l = self.points();
+        assert_eq!(u.len(), l, "advance: U has the wrong length");
+        assert_eq!(w.len(), l, "advance: W has the wrong length");
+        for (x, u) in self.x.iter_mut().zip(u) {
+            *x += dt * *u; // (59)
+        }
+        for (d, w) in self.triad.iter_mut().zip(w) {
+            let r = DMat3::from_quat(DQuat::from_scaled_axis(*w * dt)); // (61)
+            *d = r * *d; // (62)
+        }
     }
 }

@@ -1,23 +1,153 @@
 //! Topology and geometry diagnostics of a closed rod: twist, writhe, link,
 //! minimum self-distance.
+//!
+//! Writhe and linking numbers use the exact Gauss integral over pairs of
+//! straight segments (the solid-angle form of Klenin & Langowski,
+//! Biopolymers 54 (2000) 307), so for polygons they carry no quadrature error.
+//! With the discrete twist below (geodesic parallel transport between
+//! segments) Tw + Wr is an integer up to round-off, which is what lets the
+//! diagnostics detect a self-crossing (a jump of ±2 in Lk).
 
 use super::Rod;
+use super::elastic::half_triad;
 use glam::DVec3;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Unit tangents of the segments k → k+1 of the closed polygon `x`.
+fn segment_tangents(x: &[DVec3]) -> impl Iterator<Item = DVec3> + '_ {
+    let l = x.len();
+    (0..l).map(move |k| (x[(k + 1) % l] - x[k]).normalize())
+}
+
+/// Minimal rotation taking unit `t0` to unit `t1`, applied to `v`
+/// (Rodrigues with the unnormalised axis b = t0 × t1, so there is no 0/0 when
+/// t0 ≈ t1). Undefined for t1 = -t0 (a cusp), which a resolved rod never has.
+fn transport(t0: DVec3, t1: DVec3, v: DVec3) -> DVec3 {
+    let b = t0.cross(t1);
+    let c = t0.dot(t1);
+    c * v + b.cross(v) + b * (b.dot(v) / (1.0 + c))
+}
 
 /// Tw from the triads (D¹ projected normal to the centreline, parallel transported).
+///
+/// Per segment k+1/2 the reference vector is D¹_{k+1/2} of (42) projected
+/// normal to the segment tangent; Tw is (1/2π) Σ of the signed angles (about
+/// the new tangent) from the transported previous vector to the current one.
 pub fn twist(rod: &Rod) -> f64 {
-    let _ = rod;
-    todo!()
+    let l = rod.points();
+    if l < 3 {
+        return 0.0;
+    }
+    let t: Vec<DVec3> = segment_tangents(&rod.x).collect();
+    let u: Vec<DVec3> = (0..l)
+        .map(|k| {
+            let d1 = half_triad(&rod.triad[k], &rod.triad[(k + 1) % l]).x_axis;
+            (d1 - d1.dot(t[k]) * t[k]).normalize()
+        })
+        .collect();
+    let mut sum = 0.0;
+    for k in 0..l {
+        let km = if k == 0 { l - 1 } else { k - 1 };
+        let v = transport(t[km], t[k], u[km]);
+        sum += v.cross(u[k]).dot(t[k]).atan2(v.dot(u[k]));
+    }
+    sum / (2.0 * PI)
+}
+
+/// Gauss integral (1/4π) ∫∫ (r1 - r2)·(dr1 × dr2)/|r1 - r2|³ over the straight
+/// segments p1→p2 and p3→p4, exactly: the signed solid angle of the
+/// quadrilateral they span, divided by 4π. Zero for coplanar segments
+/// (including segments sharing a vertex).
+pub fn gauss_segment_pair(p1: DVec3, p2: DVec3, p3: DVec3, p4: DVec3) -> f64 {
+    let r13 = p3 - p1;
+    let r14 = p4 - p1;
+    let r23 = p3 - p2;
+    let r24 = p4 - p2;
+    let r12 = p2 - p1;
+    let r34 = p4 - p3;
+    let triple = r34.cross(r12).dot(r13);
+    if triple == 0.0 {
+        return 0.0;
+    }
+    // Faces of the tetrahedron seen from the segment p1p2; a zero normal means
+    // a degenerate (coplanar) pair, whose solid angle is 0.
+    let n = [r13.cross(r14), r14.cross(r24), r24.cross(r23), r23.cross(r13)];
+    let mut un = [DVec3::ZERO; 4];
+    for (o, v) in un.iter_mut().zip(n) {
+        let len = v.length();
+        if len == 0.0 {
+            return 0.0;
+        }
+        *o = v / len;
+    }
+    let omega: f64 = (0..4)
+        .map(|i| un[i].dot(un[(i + 1) % 4]).clamp(-1.0, 1.0).asin())
+        .sum();
+    omega.copysign(triple) / (4.0 * PI)
+}
+
+/// Gauss linking number of two disjoint closed polygons (exact per segment
+/// pair; an integer up to round-off).
+pub fn linking_number(a: &[DVec3], b: &[DVec3]) -> f64 {
+    let (la, lb) = (a.len(), b.len());
+    (0..la)
+        .into_par_iter()
+        .map(|i| {
+            let (p1, p2) = (a[i], a[(i + 1) % la]);
+            (0..lb)
+                .map(|j| gauss_segment_pair(p1, p2, b[j], b[(j + 1) % lb]))
+                .sum::<f64>()
+        })
+        .sum()
 }
 
 /// Wr of the closed polygon `x` (discrete Gauss integral).
+///
+/// Exact Gauss double integral of the polygon: 2 Σ_{i<j} over non-adjacent
+/// segment pairs (adjacent pairs are coplanar and contribute 0). O(l²),
+/// parallel over rows.
 pub fn writhe(x: &[DVec3]) -> f64 {
-    let _ = x;
-    todo!()
+    let l = x.len();
+    if l < 4 {
+        return 0.0;
+    }
+    let s: f64 = (0..l)
+        .into_par_iter()
+        .map(|i| {
+            let (p1, p2) = (x[i], x[(i + 1) % l]);
+            // j from i+2 up to the segment before i-1 (cyclically), each pair once.
+            let jmax = if i == 0 { l - 1 } else { l };
+            (i + 2..jmax)
+                .map(|j| gauss_segment_pair(p1, p2, x[j], x[(j + 1) % l]))
+                .sum::<f64>()
+        })
+        .sum();
+    2.0 * s
+}
+
+/// Lk = Tw + Wr. For a smooth enough rod an integer up to round-off; the
+/// twisted ring (13)-(22) has Lk = p.
+pub fn link(rod: &Rod) -> f64 {
+    twist(rod) + writhe(&rod.x)
 }
 
 /// Minimum |X_i - X_j| over pairs whose index distance (mod l) exceeds `skip`.
+/// Returns +∞ when no such pair exists.
 pub fn min_distance(x: &[DVec3], skip: usize) -> f64 {
-    let _ = (x, skip);
-    todo!()
+    let l = x.len();
+    (0..l)
+        .into_par_iter()
+        .map(|i| {
+            let mut m = f64::INFINITY;
+            for j in i + 1..l {
+                let d = (j - i).min(l - (j - i));
+                if d > skip {
+                    m = m.min(x[i].distance_squared(x[j]));
+                }
+            }
+            m
+        })
+        .reduce(|| f64::INFINITY, f64::min)
+        .sqrt()
 }
