@@ -72,7 +72,12 @@ pub fn gauss_segment_pair(p1: DVec3, p2: DVec3, p3: DVec3, p4: DVec3) -> f64 {
     }
     // Faces of the tetrahedron seen from the segment p1p2; a zero normal means
     // a degenerate (coplanar) pair, whose solid angle is 0.
-    let n = [r13.cross(r14), r14.cross(r24), r24.cross(r23), r23.cross(r13)];
+    let n = [
+        r13.cross(r14),
+        r14.cross(r24),
+        r24.cross(r23),
+        r23.cross(r13),
+    ];
     let mut un = [DVec3::ZERO; 4];
     for (o, v) in un.iter_mut().zip(n) {
         let len = v.length();

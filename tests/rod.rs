@@ -1,0 +1,245 @@
+//! Tests of the rod module: twisted-ring equilibrium (13)-(20), the discrete
+//! loads (40)-(52) against their identities and against the energy (9), the
+//! principal root (42), the update (61)-(62), and the topology diagnostics.
+//! Every tolerance is a measured value with head room; the measurement is
+//! written beside it.
+
+use glam::{DMat3, DQuat, DVec3};
+use ibrod::rod::elastic::{half_triad, rotation_sqrt, rotation_sqrt_quat};
+use ibrod::rod::topology::{gauss_segment_pair, link, linking_number, min_distance, twist, writhe};
+use ibrod::rod::{Material, Rod, TwistedRing};
+use std::f64::consts::PI;
+
+/// splitmix64: deterministic, dependency-free randomness for the tests.
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [-1, 1).
+    fn uni(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+    fn vec(&mut self) -> DVec3 {
+        DVec3::new(self.uni(), self.uni(), self.uni())
+    }
+    /// Random rotation, angle uniform in [0, max_angle).
+    fn rotation(&mut self, max_angle: f64) -> DQuat {
+        let axis = loop {
+            let v = self.vec();
+            let n = v.length();
+            if n > 0.1 && n < 1.0 {
+                break v / n;
+            }
+        };
+        DQuat::from_axis_angle(axis, 0.5 * (self.uni() + 1.0) * max_angle)
+    }
+}
+
+/// Table 2 of the paper.
+fn table2() -> Material {
+    Material::isotropic(0.3, 0.2, 54.0, 54.0)
+}
+
+fn ring(l: usize, p: i32, eps: f64) -> TwistedRing {
+    TwistedRing {
+        radius: 2.5,
+        points: l,
+        twists: p,
+        perturbation: eps,
+        center: DVec3::new(1.0, -2.0, 0.5),
+    }
+}
+
+fn max_norm(v: &[DVec3]) -> f64 {
+    v.iter().map(|a| a.length()).fold(0.0, f64::max)
+}
+
+fn orthonormality_error(d: &DMat3) -> f64 {
+    let e = d.transpose() * *d - DMat3::IDENTITY;
+    e.to_cols_array()
+        .iter()
+        .map(|x| x.abs())
+        .fold(0.0, f64::max)
+}
+
+/// A smooth non-equilibrium closed rod: the twisted ring with a few random
+/// Fourier modes added to X and a smooth random rotation field applied to the
+/// triads (so its loads are O(1) and converge as l grows).
+fn smooth_random_rod(l: usize, seed: u64) -> Rod {
+    let mut rng = Rng(seed);
+    let mut rod = ring(l, 3, 0.7).build(table2());
+    let modes: Vec<(f64, DVec3, DVec3, DVec3, DVec3)> = (1..=3)
+        .map(|m| {
+            (
+                m as f64,
+                0.2 * rng.vec(),
+                0.2 * rng.vec(),
+                0.3 * rng.vec(),
+                0.3 * rng.vec(),
+            )
+        })
+        .collect();
+    for k in 0..l {
+        let th = 2.0 * PI * k as f64 / l as f64;
+        let mut dx = DVec3::ZERO;
+        let mut w = DVec3::ZERO;
+        for &(m, a, b, c, d) in &modes {
+            let (s, co) = (m * th).sin_cos();
+            dx += a * co + b * s;
+            w += c * co + d * s;
+        }
+        rod.x[k] += dx;
+        rod.triad[k] = DMat3::from_quat(DQuat::from_scaled_axis(w)) * rod.triad[k];
+    }
+    rod
+}
+
+/// A rod with independent random perturbations at every point (not smooth).
+fn rough_random_rod(l: usize, seed: u64) -> Rod {
+    let mut rng = Rng(seed);
+    let mut rod = ring(l, 2, 0.3).build(table2());
+    for k in 0..l {
+        rod.x[k] += 0.05 * rng.vec();
+        rod.triad[k] = DMat3::from_quat(rng.rotation(0.5)) * rod.triad[k];
+    }
+    rod
+}
+
+// ---------------------------------------------------------------- ring
+
+#[test]
+fn ring_geometry_matches_13_to_19() {
+    let m = table2();
+    let r = ring(64, 3, 0.0);
+    let beta = r.beta(&m);
+    // (19) by hand: -0.2*3/(54*6.25 + 0.2 - 0.3)
+    let sb = -0.6 / (54.0 * 6.25 - 0.1);
+    assert!((beta.sin() - sb).abs() < 1e-15);
+    let rod = r.build(m);
+    assert_eq!(rod.points(), 64);
+    assert!((rod.ds - 2.0 * PI * 2.5 / 64.0).abs() < 1e-15);
+    for (x, d) in rod.x.iter().zip(&rod.triad) {
+        let rel = *x - r.center;
+        assert!((rel.length() - 2.5 * beta.cos()).abs() < 1e-13);
+        assert!(rel.z.abs() < 1e-15);
+        assert!(orthonormality_error(d) < 1e-15);
+        // Right-handed: D1 × D2 = D3.
+        assert!((d.x_axis.cross(d.y_axis) - d.z_axis).length() < 1e-15);
+    }
+    // No equilibrium when |sin β| >= 1: β is NaN, the caller must reject it.
+    let bad = TwistedRing {
+        radius: 0.1,
+        ..ring(64, 50, 0.0)
+    };
+    assert!(bad.beta(&m).is_nan());
+    assert!(!bad.is_buildable(&m));
+    assert!(r.is_buildable(&m));
+}
+
+/// The discrete loads at the analytic equilibrium vanish at second order in
+/// Δs, and F_{k+1/2} → -b sin β z of (20) at second order.
+#[test]
+fn equilibrium_loads_are_second_order() {
+    let m = table2();
+    for p in 0..=4 {
+        let fz = -m.b3 * ring(8, p, 0.0).beta(&m).sin() * DVec3::Z; // (20)
+        let mut prev: Option<(f64, f64, f64)> = None;
+        for l in [50, 100, 200, 400] {
+            let rod = ring(l, p, 0.0).build(m);
+            let loads = rod.loads();
+            let f = max_norm(&loads.force);
+            let n = max_norm(&loads.torque);
+            let df = loads
+                .half_force
+                .iter()
+                .map(|h| (*h - fz).length())
+                .fold(0.0, f64::max);
+            println!("p={p} l={l}: max|f|={f:.3e} max|n|={n:.3e} max|F-F20|={df:.3e}");
+            if let Some((f0, n0, df0)) = prev {
+                for (name, a, b) in [("f", f0, f), ("n", n0, n), ("F", df0, df)] {
+                    if a < 1e-10 {
+                        // Already at round-off: p = 0 torque, measured
+                        // 4e-14 (l = 50) to 7e-13 (l = 400), growing like 1/Δs².
+                        assert!(b < 1e-10, "p={p} l={l} {name}: {b:e}");
+                    } else {
+                        // Measured 3.85 (p = 4, f, l 50→100) to 4.016;
+                        // every ratio is within 0.01 of 4 at l 200→400.
+                        let ratio = a / b;
+                        println!("  ratio {name}: {ratio:.4}");
+                        assert!(
+                            (3.75..4.25).contains(&ratio),
+                            "p={p} l={l} {name}: ratio {ratio}"
+                        );
+                    }
+                }
+            }
+            prev = Some((f, n, df));
+        }
+    }
+}
+
+// ---------------------------------------------------------------- identities
+
+/// Σ f_k = 0 and Σ (X_k × f_k + n_k) = 0 for arbitrary configurations.
+#[test]
+fn total_force_and_torque_vanish() {
+    for seed in 0..20 {
+        let l = [7, 50, 100, 333][seed as usize % 4];
+        let mut rod = rough_random_rod(l, seed);
+        // Move it far from the origin: the torque identity must not depend on it.
+        for x in &mut rod.x {
+            *x += DVec3::new(30.0, -12.0, 7.0);
+        }
+        let loads = rod.loads();
+        let fscale = max_norm(&loads.force) * l as f64;
+        let xscale = max_norm(&rod.x);
+        let tscale = (max_norm(&loads.torque) + xscale * max_norm(&loads.force)) * l as f64;
+        let sf: DVec3 = loads.force.iter().sum();
+        let st: DVec3 = rod
+            .x
+            .iter()
+            .zip(&loads.force)
+            .zip(&loads.torque)
+            .map(|((x, f), n)| x.cross(*f) + *n)
+            .sum();
+        println!(
+            "seed {seed} l={l}: |Σf|/scale={:.2e} |Σ(X×f+n)|/scale={:.2e}",
+            sf.length() / fscale,
+            st.length() / tscale
+        );
+        // Measured ≤ 3e-17 and ≤ 2e-17.
+        assert!(sf.length() < 1e-14 * fscale);
+        assert!(st.length() < 1e-14 * tscale);
+    }
+}
+
+/// loads_into keeps its buffers when called again at the same size.
+#[test]
+fn loads_into_reuses_allocations() {
+    let rod = rough_random_rod(200, 3);
+    let mut out = rod.loads();
+    let ptrs = (
+        out.force.as_ptr(),
+        out.torque.as_ptr(),
+        out.half_force.as_ptr(),
+        out.half_moment.as_ptr(),
+    );
+    let before = out.clone();
+    rod.loads_into(&mut out);
+    assert_eq!(out, before);
+    assert_eq!(
+        ptrs,
+        (
+            out.force.as_ptr(),
+            out.torque.as_ptr(),
+            out.half_force.as_ptr(),
+            out.half_moment.as_ptr()
+        )
+    );
+}
