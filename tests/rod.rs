@@ -243,3 +243,126 @@ fn loads_into_reuses_allocations() {
         )
     );
 }
+
+// ---------------------------------------------------------------- energy
+
+fn central_difference(mut perturbed: impl FnMut(f64) -> f64, eta: f64) -> f64 {
+    (perturbed(eta) - perturbed(-eta)) / (2.0 * eta)
+}
+
+/// ∂E/∂X_k = Δs f_k exactly (E depends on X only through (43)-(45)): the rod
+/// applies -f_k Δs = -∂E/∂X_k to the fluid, i.e. the elastic force.
+#[test]
+fn force_is_minus_energy_gradient() {
+    for (seed, rough) in [(1, true), (2, true), (3, false), (4, false)] {
+        let l = 120;
+        let rod = if rough {
+            rough_random_rod(l, seed)
+        } else {
+            smooth_random_rod(l, seed)
+        };
+        let mut rng = Rng(seed + 100);
+        let dx: Vec<DVec3> = (0..l).map(|_| rng.vec()).collect();
+        let loads = rod.loads();
+        // Δs Σ f_k·δX_k, with f = -force.
+        let predicted: f64 = -rod.ds
+            * loads
+                .force
+                .iter()
+                .zip(&dx)
+                .map(|(f, d)| f.dot(*d))
+                .sum::<f64>();
+        let scale: f64 = rod.ds
+            * loads
+                .force
+                .iter()
+                .zip(&dx)
+                .map(|(f, d)| f.length() * d.length())
+                .sum::<f64>();
+        let fd = central_difference(
+            |e| {
+                let mut r = rod.clone();
+                for (x, d) in r.x.iter_mut().zip(&dx) {
+                    *x += e * *d;
+                }
+                r.elastic_energy()
+            },
+            1e-6,
+        );
+        let rel = (fd - predicted).abs() / scale;
+        println!("force gradient seed {seed}: fd={fd:.6e} pred={predicted:.6e} rel={rel:.2e}");
+        // Measured ≤ 2e-10 (finite-difference round-off; η = 1e-6).
+        assert!(rel < 1e-8, "seed {seed}: rel {rel:e}");
+    }
+}
+
+/// Rotating triads by small angles η ω_k changes E by -η Σ (-n_k)·ω_k Δs to
+/// leading order in Δs: (46)-(48) and (52) are a consistent (not exact)
+/// discretisation of the torque, so the mismatch must vanish as Δs → 0.
+#[test]
+fn torque_is_minus_energy_gradient() {
+    let mut prev_all: Option<f64> = None;
+    let mut prev_one: Option<f64> = None;
+    for l in [50, 100, 200, 400] {
+        let rod = smooth_random_rod(l, 7);
+        let loads = rod.loads();
+        // A smooth rotation field (all triads) and a single-triad rotation.
+        let omega: Vec<DVec3> = (0..l)
+            .map(|k| {
+                let th = 2.0 * PI * k as f64 / l as f64;
+                DVec3::new(th.cos(), (2.0 * th).sin(), 0.5 + 0.3 * th.sin())
+            })
+            .collect();
+        let rotate = |fields: &[(usize, DVec3)], e: f64| {
+            let mut r = rod.clone();
+            for &(k, w) in fields {
+                r.triad[k] = DMat3::from_quat(DQuat::from_scaled_axis(e * w)) * r.triad[k];
+            }
+            r.elastic_energy()
+        };
+        let all: Vec<(usize, DVec3)> = omega.iter().copied().enumerate().collect();
+        let predicted_all: f64 = -rod.ds
+            * loads
+                .torque
+                .iter()
+                .zip(&omega)
+                .map(|(n, w)| n.dot(*w))
+                .sum::<f64>();
+        let scale_all: f64 = rod.ds
+            * loads
+                .torque
+                .iter()
+                .zip(&omega)
+                .map(|(n, w)| n.length() * w.length())
+                .sum::<f64>();
+        let fd_all = central_difference(|e| rotate(&all, e), 1e-6);
+        let rel_all = (fd_all - predicted_all).abs() / scale_all;
+        let mut rel_one: f64 = 0.0;
+        for k in [0, l / 3, l / 2] {
+            let w = DVec3::new(0.3, -0.8, 0.5);
+            let pred = -rod.ds * loads.torque[k].dot(w);
+            let fd = central_difference(|e| rotate(&[(k, w)], e), 1e-6);
+            rel_one = rel_one.max((fd - pred).abs() / (rod.ds * loads.torque[k].length()));
+        }
+        println!("torque gradient l={l}: field rel={rel_all:.3e} one-triad rel={rel_one:.3e}");
+        // Measured: field 1.43e-3, 3.65e-4, 9.17e-5, 2.30e-5 and one triad
+        // 2.11e-2, 5.20e-3, 1.30e-3, 3.24e-4 for l = 50..400: second order.
+        assert!(
+            rel_all < 2e-3 * (50.0 / l as f64).powi(2),
+            "l={l}: {rel_all:e}"
+        );
+        assert!(
+            rel_one < 3e-2 * (50.0 / l as f64).powi(2),
+            "l={l}: {rel_one:e}"
+        );
+        if let (Some(pa), Some(po)) = (prev_all, prev_one) {
+            // Measured 3.91-3.99 (field), 4.00-4.06 (one triad) per halving.
+            let (ra, ro) = (pa / rel_all, po / rel_one);
+            println!("  ratios {ra:.3} {ro:.3}");
+            assert!((3.7..4.3).contains(&ra), "l={l}: field ratio {ra}");
+            assert!((3.7..4.3).contains(&ro), "l={l}: one-triad ratio {ro}");
+        }
+        prev_one = Some(rel_one);
+        prev_all = Some(rel_all);
+    }
+}
