@@ -366,3 +366,146 @@ fn torque_is_minus_energy_gradient() {
         prev_all = Some(rel_all);
     }
 }
+
+// ---------------------------------------------------------------- (42)
+
+fn rotation_angle(q: DQuat) -> f64 {
+    2.0 * q.xyz().length().atan2(q.w.abs())
+}
+
+/// 2 atan2(|v|, w) v/|v|; glam's `to_scaled_axis` goes through acos(w) and
+/// returns 0 below θ ~ 1e-8, so it cannot check the tiny-angle roots.
+fn rotation_vector(q: DQuat) -> DVec3 {
+    let v = q.xyz();
+    let n = v.length();
+    if n == 0.0 {
+        DVec3::ZERO
+    } else {
+        v * (2.0 * n.atan2(q.w) / n)
+    }
+}
+
+#[test]
+fn principal_root_squares_back() {
+    let mut rng = Rng(11);
+    let mut angles: Vec<f64> = (0..2000).map(|_| PI * 0.5 * (rng.uni() + 1.0)).collect();
+    angles.extend([0.0, 1e-12, 1e-9, 1e-6, PI - 1e-6, PI - 1e-9, PI - 1e-12, PI]);
+    let mut worst_sq: f64 = 0.0;
+    let mut worst_axis: f64 = 0.0;
+    for &theta in &angles {
+        let axis = rng.rotation(1.0).xyz().normalize_or(DVec3::X);
+        let a = DMat3::from_axis_angle(axis, theta);
+        let q = rotation_sqrt_quat(&a);
+        let r = rotation_sqrt(&a);
+        worst_sq = worst_sq.max(
+            (r * r - a)
+                .to_cols_array()
+                .iter()
+                .map(|x| x.abs())
+                .fold(0.0, f64::max),
+        );
+        let half = rotation_angle(q);
+        // Half the angle, never more than π/2 (round-off allowed at θ = π).
+        assert!(half <= PI / 2.0 + 1e-12, "θ={theta}: half {half}");
+        assert!((half - theta / 2.0).abs() < 1e-7, "θ={theta}: half {half}");
+        // Same axis, scaled: the rotation vector of √A is half that of A.
+        // For θ near π the axis sign is free (both roots are principal).
+        if theta < 3.0 {
+            let err = (rotation_vector(q) - 0.5 * theta * axis).length();
+            worst_axis = worst_axis.max(err);
+        }
+        assert!(orthonormality_error(&r) < 1e-15);
+    }
+    println!("√A²-A max {worst_sq:.2e}, rotation-vector error max {worst_axis:.2e}");
+    // Measured 1.0e-15 and 5.2e-16.
+    assert!(worst_sq < 1e-14);
+    assert!(worst_axis < 1e-14);
+}
+
+#[test]
+fn half_triad_is_midway() {
+    let mut rng = Rng(5);
+    for _ in 0..200 {
+        let d0 = DMat3::from_quat(rng.rotation(PI));
+        let step = DMat3::from_quat(rng.rotation(3.0));
+        let d1 = step * d0;
+        let dh = half_triad(&d0, &d1);
+        let s = dh * d0.transpose();
+        // D_h = √A D_k and D_{k+1} = √A D_h: the same rotation takes k to k+1/2 to k+1.
+        let e = (s * dh - d1)
+            .to_cols_array()
+            .iter()
+            .map(|x| x.abs())
+            .fold(0.0, f64::max);
+        assert!(e < 1e-14, "{e:e}"); // measured ≤ 1.5e-15
+        assert!(orthonormality_error(&dh) < 1e-14);
+    }
+}
+
+// ---------------------------------------------------------------- advance
+
+#[test]
+fn advance_constant_rotation_composes() {
+    let mut rod = ring(12, 2, 0.4).build(table2());
+    let start = rod.clone();
+    let w: Vec<DVec3> = (0..12)
+        .map(|k| DVec3::new(0.3, -1.1, 0.7) * (k as f64 + 1.0) / 12.0)
+        .collect();
+    let u: Vec<DVec3> = (0..12)
+        .map(|k| DVec3::new(1.0, 2.0, -0.5 * k as f64))
+        .collect();
+    let (steps, dt) = (10_000, 1e-4);
+    for _ in 0..steps {
+        rod.advance(&u, &w, dt);
+    }
+    let t = steps as f64 * dt;
+    let mut worst_rot: f64 = 0.0;
+    let mut worst_x: f64 = 0.0;
+    for k in 0..12 {
+        let expect = DMat3::from_quat(DQuat::from_scaled_axis(w[k] * t)) * start.triad[k];
+        worst_rot = worst_rot.max(
+            (rod.triad[k] - expect)
+                .to_cols_array()
+                .iter()
+                .map(|x| x.abs())
+                .fold(0.0, f64::max),
+        );
+        worst_x = worst_x.max((rod.x[k] - (start.x[k] + t * u[k])).length());
+    }
+    println!("10^4 steps vs one rotation: {worst_rot:.2e}; positions {worst_x:.2e}");
+    // Measured 4.7e-13 and 2.1e-12 (|X| ~ 5: accumulated round-off of 10^4 steps).
+    assert!(worst_rot < 5e-12);
+    assert!(worst_x < 2e-11);
+    // W = 0 is the identity, exactly.
+    let before = rod.triad.clone();
+    rod.advance(&[DVec3::ZERO; 12], &[DVec3::ZERO; 12], 0.1);
+    assert_eq!(rod.triad, before);
+    // Tiny |W| is handled without 0/0.
+    rod.advance(&[DVec3::ZERO; 12], &[DVec3::splat(1e-200); 12], 1.0);
+    assert!(rod.triad.iter().all(|d| d.is_finite()));
+}
+
+/// Orthonormality drift of (62) without re-orthonormalisation.
+#[test]
+fn advance_orthonormality_drift() {
+    let mut rng = Rng(99);
+    let l = 8;
+    let mut rod = ring(l, 1, 0.0).build(table2());
+    let u = vec![DVec3::ZERO; l];
+    let mut w = vec![DVec3::ZERO; l];
+    for _ in 0..100_000 {
+        for wk in &mut w {
+            *wk = 0.1 * rng.vec(); // |W Δt| ≤ 0.17 rad per step
+        }
+        rod.advance(&u, &w, 1.0);
+    }
+    let drift = rod
+        .triad
+        .iter()
+        .map(orthonormality_error)
+        .fold(0.0, f64::max);
+    println!("orthonormality drift after 1e5 random rotations: {drift:.2e}");
+    // Measured 7.4e-14 after 1e5 steps (~ a random walk of 1e-16 per step):
+    // re-orthonormalisation is not needed.
+    assert!(drift < 1e-12);
+}
