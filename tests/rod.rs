@@ -509,3 +509,220 @@ fn advance_orthonormality_drift() {
     // re-orthonormalisation is not needed.
     assert!(drift < 1e-12);
 }
+
+// ---------------------------------------------------------------- topology
+
+fn closed_curve(l: usize, f: impl Fn(f64) -> DVec3) -> Vec<DVec3> {
+    (0..l).map(|k| f(2.0 * PI * k as f64 / l as f64)).collect()
+}
+
+/// The exact segment-pair formula against brute-force midpoint quadrature of
+/// (1/4π) ∫∫ (r1 - r2)·(dr1 × dr2)/|r1 - r2|³ (this also fixes its sign).
+#[test]
+fn gauss_pair_matches_quadrature() {
+    let mut rng = Rng(21);
+    for _ in 0..10 {
+        let p1 = rng.vec();
+        let p2 = rng.vec();
+        let p3 = rng.vec() + DVec3::new(0.0, 0.0, 2.5);
+        let p4 = rng.vec() + DVec3::new(0.0, 0.0, 2.5);
+        let n = 600;
+        let (d1, d2) = ((p2 - p1) / n as f64, (p4 - p3) / n as f64);
+        let mut q = 0.0;
+        for i in 0..n {
+            let r1 = p1 + (i as f64 + 0.5) * d1;
+            for j in 0..n {
+                let r2 = p3 + (j as f64 + 0.5) * d2;
+                let r = r1 - r2;
+                q += r.dot(d1.cross(d2)) / r.length().powi(3);
+            }
+        }
+        q /= 4.0 * PI;
+        let exact = gauss_segment_pair(p1, p2, p3, p4);
+        println!("pair: exact {exact:.10e} quadrature {q:.10e}");
+        // Midpoint error O(1/n²): measured ≤ 3.3e-7 relative.
+        assert!(
+            (exact - q).abs() < 1e-5 * q.abs().max(1e-3),
+            "{exact} vs {q}"
+        );
+    }
+}
+
+#[test]
+fn hopf_link_links_once() {
+    let a = closed_curve(300, |t| DVec3::new(t.cos(), t.sin(), 0.0));
+    let b = closed_curve(257, |t| DVec3::new(1.0 + t.cos(), 0.0, t.sin()));
+    let lk = linking_number(&a, &b);
+    println!("Hopf link: {lk:.15}");
+    // b crosses a's disk downwards (-z) at the origin while a turns about +z:
+    // Lk = -1 with the right-hand convention. Measured |Lk + 1| < 1e-15.
+    assert!((lk + 1.0).abs() < 1e-12, "{lk}");
+    let b_rev: Vec<DVec3> = b.iter().rev().copied().collect();
+    assert!((linking_number(&a, &b_rev) - 1.0).abs() < 1e-12);
+    // Symmetric in its arguments.
+    assert!((linking_number(&b, &a) - lk).abs() < 1e-12);
+    // Pulled apart: unlinked.
+    let far: Vec<DVec3> = b.iter().map(|p| *p + DVec3::new(3.0, 0.0, 0.0)).collect();
+    assert!(linking_number(&a, &far).abs() < 1e-12);
+}
+
+/// Planar twisted rings: Wr = 0 and Lk = Tw = p, with and without the
+/// perturbation (21)-(22) of the triad angle.
+#[test]
+fn planar_ring_link_is_p() {
+    let m = table2();
+    let mut worst: f64 = 0.0;
+    for p in 0..=7 {
+        for eps in [0.0, 1.0, 10.0] {
+            for l in [100, 256] {
+                let rod = ring(l, p, eps).build(m);
+                let wr = writhe(&rod.x);
+                let lk = link(&rod);
+                assert!(wr.abs() < 1e-13, "planar writhe {wr}"); // exactly 0 here
+                worst = worst.max((lk - p as f64).abs());
+                assert!((lk - p as f64).abs() < 1e-9, "p={p} ε={eps} l={l}: Lk {lk}");
+                assert!((twist(&rod) - lk).abs() < 1e-13);
+            }
+        }
+    }
+    println!("planar rings: max |Lk - p| = {worst:.2e}");
+    // Measured 7.1e-15 (asserted per ring at 1e-9 above, as the brief asks).
+}
+
+/// A non-planar curve mapped onto itself by a reflection (y → -y with t → -t)
+/// has Wr = -Wr = 0; the individual pair terms do not vanish.
+#[test]
+fn writhe_of_mirror_symmetric_curve_vanishes() {
+    let x = closed_curve(400, |t| {
+        DVec3::new(
+            t.cos(),
+            t.sin(),
+            0.6 * (2.0 * t).cos() + 0.2 * (4.0 * t).cos(),
+        )
+    });
+    let wr = writhe(&x);
+    // Not trivially zero: a chiral curve (trefoil knot) has |Wr| well above 0.
+    let y = closed_curve(400, |t| {
+        DVec3::new(
+            t.sin() + 2.0 * (2.0 * t).sin(),
+            t.cos() - 2.0 * (2.0 * t).cos(),
+            -(3.0 * t).sin(),
+        )
+    });
+    let wr_chiral = writhe(&y);
+    println!("symmetric Wr = {wr:.2e}, trefoil Wr = {wr_chiral:.4e}");
+    // Measured 2e-17 and -3.354 (l = 400; no trusted reference value for this
+    // parametrisation, so only |Wr| = O(1) is asserted).
+    assert!(wr.abs() < 1e-13);
+    assert!(wr_chiral.abs() > 1.0);
+}
+
+/// Călugăreanu–White on random smooth closed rods with a random smooth
+/// framing: Tw + Wr equals the Gauss linking number of X with X + η u,
+/// computed independently from the exact two-polygon formula.
+#[test]
+fn twist_plus_writhe_is_ribbon_linking_number() {
+    let mut worst_int: f64 = 0.0;
+    let mut worst_match: f64 = 0.0;
+    for seed in 0..8u64 {
+        let mut rng = Rng(1000 + seed);
+        let l = 600;
+        let q = (seed as i32 % 5) - 2; // extra full turns of the frame
+        let pos_modes: Vec<(f64, DVec3, DVec3)> = (2..=4)
+            .map(|m| (m as f64, 0.45 * rng.vec(), 0.45 * rng.vec()))
+            .collect();
+        let ang_modes: Vec<(f64, f64, f64)> =
+            (1..=3).map(|m| (m as f64, rng.uni(), rng.uni())).collect();
+        let x = closed_curve(l, |t| {
+            let mut p = 2.5 * DVec3::new(t.cos(), t.sin(), 0.0);
+            for &(m, a, b) in &pos_modes {
+                p += a * (m * t).cos() + b * (m * t).sin();
+            }
+            p
+        });
+        // Frame: D3 the vertex tangent, D1 a closed parallel-transport frame
+        // (holonomy α spread evenly along the rod), turned about D3 by
+        // q t + a smooth random angle.
+        let d3: Vec<DVec3> = (0..l)
+            .map(|k| (x[(k + 1) % l] - x[(k + l - 1) % l]).normalize())
+            .collect();
+        let transport = |t0: DVec3, t1: DVec3, v: DVec3| {
+            let axis = t0.cross(t1);
+            if axis.length() < 1e-300 {
+                v
+            } else {
+                DQuat::from_axis_angle(axis.normalize(), t0.angle_between(t1)) * v
+            }
+        };
+        let mut bishop = vec![d3[0].any_orthonormal_vector()];
+        for k in 1..l {
+            bishop.push(transport(d3[k - 1], d3[k], bishop[k - 1]).normalize());
+        }
+        let back = transport(d3[l - 1], d3[0], bishop[l - 1]);
+        let alpha = bishop[0].cross(back).dot(d3[0]).atan2(bishop[0].dot(back));
+        let triad: Vec<DMat3> = (0..l)
+            .map(|k| {
+                let t = 2.0 * PI * k as f64 / l as f64;
+                let mut psi = q as f64 * t - alpha * k as f64 / l as f64;
+                for &(m, a, b) in &ang_modes {
+                    psi += a * (m * t).cos() + b * (m * t).sin();
+                }
+                let d1 = DQuat::from_axis_angle(d3[k], psi) * bishop[k];
+                DMat3::from_cols(d1, d3[k].cross(d1), d3[k])
+            })
+            .collect();
+        let rod = Rod {
+            x: x.clone(),
+            triad,
+            ds: 2.0 * PI * 2.5 / l as f64,
+            material: table2(),
+        };
+        let tw = twist(&rod);
+        let wr = writhe(&rod.x);
+        let eta = 1e-3;
+        let ribbon: Vec<DVec3> = (0..l).map(|k| x[k] + eta * rod.triad[k].x_axis).collect();
+        let lk_ribbon = linking_number(&x, &ribbon);
+        let md = min_distance(&x, 10);
+        println!(
+            "seed {seed}: q={q} Tw={tw:.6} Wr={wr:.6} Tw+Wr={:.12} Lk(X, X+ηu)={lk_ribbon:.12} min dist {md:.3}",
+            tw + wr
+        );
+        worst_int = worst_int.max((tw + wr - (tw + wr).round()).abs());
+        worst_match = worst_match.max((tw + wr - lk_ribbon).abs());
+        assert!(wr.abs() > 1e-3, "seed {seed}: want a non-planar curve");
+        // Measured: Tw + Wr within 1.8e-15 of an integer (-2..1 over the
+        // seeds, Wr from -1.38 to 1.08), equal to the ribbon's linking
+        // number within 2.2e-15.
+        assert!((tw + wr - lk_ribbon).abs() < 1e-12, "seed {seed}");
+        assert!((lk_ribbon - lk_ribbon.round()).abs() < 1e-12);
+    }
+    println!("Tw+Wr: worst distance to integer {worst_int:.2e}, to ribbon Lk {worst_match:.2e}");
+}
+
+#[test]
+fn min_distance_finds_closest_pair() {
+    let l = 100;
+    let r = 5.0;
+    let mut x = closed_curve(l, |t| r * DVec3::new(t.cos(), t.sin(), 0.0));
+    // Neighbours on a regular polygon: skip excludes index distances ≤ skip.
+    let chord = |d: usize| 2.0 * r * (PI * d as f64 / l as f64).sin();
+    assert!((min_distance(&x, 0) - chord(1)).abs() < 1e-13);
+    assert!((min_distance(&x, 1) - chord(2)).abs() < 1e-13);
+    assert!((min_distance(&x, 7) - chord(8)).abs() < 1e-13);
+    // Only antipodes have cyclic distance 50; none exceeds 50.
+    assert!((min_distance(&x, 49) - 2.0 * r).abs() < 1e-13);
+    assert_eq!(min_distance(&x, 50), f64::INFINITY);
+    // Pinch: points 25 and 75 (cyclic distance 50) pulled 0.3 apart above the centre.
+    x[25] = DVec3::new(0.0, 0.2, 1.0);
+    x[75] = DVec3::new(0.0, -0.1, 1.0);
+    assert!((min_distance(&x, 3) - 0.3).abs() < 1e-15);
+    assert!((min_distance(&x, 49) - 0.3).abs() < 1e-15);
+    // The wrap-around pair (0, l-1) is a neighbour pair, not a far one.
+    let mut y = closed_curve(l, |t| r * DVec3::new(t.cos(), t.sin(), 0.0));
+    y[l - 1] = y[0] + DVec3::new(0.0, 0.0, 0.01);
+    assert!((min_distance(&y, 0) - 0.01).abs() < 1e-14);
+    // Next: y[l-1] (≈ y[0]) to y[1], cyclic distance 2.
+    let expect = (y[1] - y[l - 1]).length();
+    assert!((min_distance(&y, 1) - expect).abs() < 1e-15);
+    assert!((expect - chord(1)).abs() < 1e-3);
+}

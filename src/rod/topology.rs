@@ -2,7 +2,7 @@
 //! minimum self-distance.
 //!
 //! Writhe and linking numbers use the exact Gauss integral over pairs of
-//! straight segments (the solid-angle form of Klenin & Langowski,
+//! straight segments (the solid-angle idea of Klenin & Langowski,
 //! Biopolymers 54 (2000) 307), so for polygons they carry no quadrature error.
 //! With the discrete twist below (geodesic parallel transport between
 //! segments) Tw + Wr is an integer up to round-off, which is what lets the
@@ -55,41 +55,34 @@ pub fn twist(rod: &Rod) -> f64 {
     sum / (2.0 * PI)
 }
 
+/// Signed solid angle of the triangle (a, b, c) seen from the origin,
+/// positive when a·(b × c) > 0 (Van Oosterom & Strackee, IEEE Trans. Biomed.
+/// Eng. 30 (1983) 125). An atan2 form: accurate also for nearly flat
+/// triangles, where an asin/acos of a normal dot product would lose half the
+/// digits.
+fn triangle_solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let num = a.dot(b.cross(c));
+    let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    2.0 * num.atan2(den)
+}
+
 /// Gauss integral (1/4π) ∫∫ (r1 - r2)·(dr1 × dr2)/|r1 - r2|³ over the straight
-/// segments p1→p2 and p3→p4, exactly: the signed solid angle of the
-/// quadrilateral they span, divided by 4π. Zero for coplanar segments
-/// (including segments sharing a vertex).
+/// segments p1→p2 and p3→p4, exactly.
+///
+/// As in Klenin & Langowski, the integrand is the solid-angle element of the
+/// parallelogram {r2 - r1} spanned by the two segments, so the integral is that
+/// parallelogram's signed solid angle seen from the origin over 4π. With
+/// r2 - r1 = (p3 - p1) + v (p4 - p3) - u (p2 - p1) its boundary, positively
+/// oriented in (u, v), is r13 → r23 → r24 → r14; it is split into two
+/// triangles whose solid angles are taken in the well-conditioned atan2 form
+/// (instead of their asin sum), which keeps near-coplanar pairs at round-off.
 pub fn gauss_segment_pair(p1: DVec3, p2: DVec3, p3: DVec3, p4: DVec3) -> f64 {
     let r13 = p3 - p1;
     let r14 = p4 - p1;
     let r23 = p3 - p2;
     let r24 = p4 - p2;
-    let r12 = p2 - p1;
-    let r34 = p4 - p3;
-    let triple = r34.cross(r12).dot(r13);
-    if triple == 0.0 {
-        return 0.0;
-    }
-    // Faces of the tetrahedron seen from the segment p1p2; a zero normal means
-    // a degenerate (coplanar) pair, whose solid angle is 0.
-    let n = [
-        r13.cross(r14),
-        r14.cross(r24),
-        r24.cross(r23),
-        r23.cross(r13),
-    ];
-    let mut un = [DVec3::ZERO; 4];
-    for (o, v) in un.iter_mut().zip(n) {
-        let len = v.length();
-        if len == 0.0 {
-            return 0.0;
-        }
-        *o = v / len;
-    }
-    let omega: f64 = (0..4)
-        .map(|i| un[i].dot(un[(i + 1) % 4]).clamp(-1.0, 1.0).asin())
-        .sum();
-    omega.copysign(triple) / (4.0 * PI)
+    (triangle_solid_angle(r13, r23, r24) + triangle_solid_angle(r13, r24, r14)) / (4.0 * PI)
 }
 
 /// Gauss linking number of two disjoint closed polygons (exact per segment
