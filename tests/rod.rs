@@ -726,3 +726,17 @@ fn min_distance_finds_closest_pair() {
     assert!((min_distance(&y, 1) - expect).abs() < 1e-15);
     assert!((expect - chord(1)).abs() < 1e-3);
 }
+
+/// Parallel diagnostics are bitwise reproducible (DESIGN.md §1, determinism).
+#[test]
+fn topology_is_deterministic() {
+    let rod = smooth_random_rod(700, 42);
+    let w0 = writhe(&rod.x);
+    let l0 = link(&rod);
+    let m0 = min_distance(&rod.x, 5);
+    for _ in 0..5 {
+        assert_eq!(writhe(&rod.x).to_bits(), w0.to_bits());
+        assert_eq!(link(&rod).to_bits(), l0.to_bits());
+        assert_eq!(min_distance(&rod.x, 5).to_bits(), m0.to_bits());
+    }
+}

@@ -85,11 +85,18 @@ pub fn gauss_segment_pair(p1: DVec3, p2: DVec3, p3: DVec3, p4: DVec3) -> f64 {
     (triangle_solid_angle(r13, r23, r24) + triangle_solid_angle(r13, r24, r14)) / (4.0 * PI)
 }
 
+/// Rows are summed in index order after the parallel map: rayon's own
+/// `sum` reduces in a schedule-dependent order, which would break the
+/// bitwise run-to-run determinism the diagnostics promise (DESIGN.md §1).
+fn ordered_sum(rows: &[f64]) -> f64 {
+    rows.iter().sum()
+}
+
 /// Gauss linking number of two disjoint closed polygons (exact per segment
 /// pair; an integer up to round-off).
 pub fn linking_number(a: &[DVec3], b: &[DVec3]) -> f64 {
     let (la, lb) = (a.len(), b.len());
-    (0..la)
+    let rows: Vec<f64> = (0..la)
         .into_par_iter()
         .map(|i| {
             let (p1, p2) = (a[i], a[(i + 1) % la]);
@@ -97,7 +104,8 @@ pub fn linking_number(a: &[DVec3], b: &[DVec3]) -> f64 {
                 .map(|j| gauss_segment_pair(p1, p2, b[j], b[(j + 1) % lb]))
                 .sum::<f64>()
         })
-        .sum()
+        .collect();
+    ordered_sum(&rows)
 }
 
 /// Wr of the closed polygon `x` (discrete Gauss integral).
@@ -110,7 +118,7 @@ pub fn writhe(x: &[DVec3]) -> f64 {
     if l < 4 {
         return 0.0;
     }
-    let s: f64 = (0..l)
+    let rows: Vec<f64> = (0..l)
         .into_par_iter()
         .map(|i| {
             let (p1, p2) = (x[i], x[(i + 1) % l]);
@@ -120,8 +128,8 @@ pub fn writhe(x: &[DVec3]) -> f64 {
                 .map(|j| gauss_segment_pair(p1, p2, x[j], x[(j + 1) % l]))
                 .sum::<f64>()
         })
-        .sum();
-    2.0 * s
+        .collect();
+    2.0 * ordered_sum(&rows)
 }
 
 /// Lk = Tw + Wr. For a smooth enough rod an integer up to round-off; the
