@@ -1,7 +1,11 @@
 //! Tests of the f64 CPU fluid backend against the identities of the paper
 //! (37)-(39), (64), (70) and the per-mode formulas of DESIGN.md §1.
 //! Tolerances are measured values times a safety factor of about 10-100;
-//! the measured value is written beside each assertion.
+//! the measured value is written beside each assertion (rerun with
+//! `-- --nocapture` to see the `measured ...` lines).
+
+// Component loops read better indexed: c runs over x, y, z of several fields.
+#![allow(clippy::needless_range_loop)]
 
 use glam::DVec3;
 use ibrod::backend::{FluidBackend, RodCoupling, RodVelocity};
@@ -125,8 +129,14 @@ fn phi_basics() {
         // Σ_j φ(r - j) = 1 with Σ_even = Σ_odd = ½, Σ_j (r - j) φ(r - j) = 0
         // and Σ_j φ(r - j)² = 3/8: the conditions that define the 4-point φ.
         let (e, o) = (phi(r) + phi(r - 2.0), phi(r - 1.0) + phi(r + 1.0));
-        let m1 = r * phi(r) + (r - 1.0) * phi(r - 1.0) + (r + 1.0) * phi(r + 1.0) + (r - 2.0) * phi(r - 2.0);
-        let sq: f64 = [r, r - 1.0, r + 1.0, r - 2.0].iter().map(|&s| phi(s).powi(2)).sum();
+        let m1 = r * phi(r)
+            + (r - 1.0) * phi(r - 1.0)
+            + (r + 1.0) * phi(r + 1.0)
+            + (r - 2.0) * phi(r - 2.0);
+        let sq: f64 = [r, r - 1.0, r + 1.0, r - 2.0]
+            .iter()
+            .map(|&s| phi(s).powi(2))
+            .sum();
         w0 = w0.max((e - 0.5).abs()).max((o - 0.5).abs());
         w1 = w1.max(m1.abs());
         w2 = w2.max((sq - 0.375).abs());
@@ -186,7 +196,11 @@ fn delta_identities() {
     let grid = Grid::new(32, 4.0);
     let kernel = DeltaKernel::new(2.0 * grid.h(), grid.h()).unwrap();
     let x = DVec3::new(1.37, 2.11, 1.93);
-    let (sx, sy, sz) = (kernel.stencil(x.x), kernel.stencil(x.y), kernel.stencil(x.z));
+    let (sx, sy, sz) = (
+        kernel.stencil(x.x),
+        kernel.stencil(x.y),
+        kernel.stencil(x.z),
+    );
     let (mut m0, mut m1) = (0.0, DVec3::ZERO);
     let h = grid.h();
     for c in 0..sz.len {
@@ -203,7 +217,10 @@ fn delta_identities() {
             }
         }
     }
-    assert!((m0 - 1.0).abs() < 1e-14 && m1.abs().max_element() < 1e-14 * h, "{m0} {m1}");
+    assert!(
+        (m0 - 1.0).abs() < 1e-14 && m1.abs().max_element() < 1e-14 * h,
+        "{m0} {m1}"
+    );
 
     // c = h/2: the zeroth moment (37) still holds (φ's even and odd sums are ½
     // each) but the first moment does not.
@@ -253,12 +270,27 @@ fn spreading_total_force_and_torque() {
             total_t += node(&grid, i).cross(v);
         }
         let want_f: DVec3 = f.iter().map(|&f| f * ds).sum();
-        let want_t: DVec3 = x.iter().zip(&f).zip(&t).map(|((&x, &f), &t)| (x.cross(f) + t) * ds).sum();
+        let want_t: DVec3 = x
+            .iter()
+            .zip(&f)
+            .zip(&t)
+            .map(|((&x, &f), &t)| (x.cross(f) + t) * ds)
+            .sum();
         let scale = ds * x.len() as f64;
-        let (ef, et) = ((total_f - want_f).abs().max_element(), (total_t - want_t).abs().max_element());
-        eprintln!("measured totals c={ratio}h: {:e} {:e}", ef / scale, et / scale);
+        let (ef, et) = (
+            (total_f - want_f).abs().max_element(),
+            (total_t - want_t).abs().max_element(),
+        );
+        eprintln!(
+            "measured totals c={ratio}h: {:e} {:e}",
+            ef / scale,
+            et / scale
+        );
         // measured ≤ 8.8e-16 / 2.4e-16 relative to Σ|load| Δs
-        assert!(ef < 1e-14 * scale && et < 1e-14 * scale, "c = {ratio} h: {ef:e} {et:e}");
+        assert!(
+            ef < 1e-14 * scale && et < 1e-14 * scale,
+            "c = {ratio} h: {ef:e} {et:e}"
+        );
     }
 }
 
@@ -292,11 +324,19 @@ fn spreading_and_interpolation_are_adjoint() {
                 .map(|k| (force[k].dot(out.u[k]) + torque[k].dot(out.w[k])) * ds)
                 .sum();
             let scale: f64 = (0..x.len())
-                .map(|k| (force[k].abs().dot(out.u[k].abs()) + torque[k].abs().dot(out.w[k].abs())) * ds)
+                .map(|k| {
+                    (force[k].abs().dot(out.u[k].abs()) + torque[k].abs().dot(out.w[k].abs())) * ds
+                })
                 .sum();
-            eprintln!("measured adjoint n {n} c {ratio}h: {:e}", (lhs - rhs).abs() / scale);
+            eprintln!(
+                "measured adjoint n {n} c {ratio}h: {:e}",
+                (lhs - rhs).abs() / scale
+            );
             // measured ≤ 2.2e-16 relative
-            assert!((lhs - rhs).abs() < 1e-13 * scale, "n {n} c {ratio}h: {lhs} {rhs}");
+            assert!(
+                (lhs - rhs).abs() < 1e-13 * scale,
+                "n {n} c {ratio}h: {lhs} {rhs}"
+            );
         }
     }
 }
@@ -315,8 +355,13 @@ fn angular_velocity_matches_stored_curl() {
         interpolate(&grid, &w_field, &x, ratio * grid.h(), &mut b).unwrap();
         for k in 0..x.len() {
             let e = (a.w[k] - 0.5 * b.u[k]).abs().max_element();
-            if k == 0 { eprintln!("measured curl: {e:e} of {:e}", b.u[k].abs().max_element()); }
-            assert!(e < 1e-13 * b.u[k].abs().max_element().max(1.0), "{k}: {e:e}"); // measured 4.4e-16 of 1.7
+            if k == 0 {
+                eprintln!("measured curl: {e:e} of {:e}", b.u[k].abs().max_element());
+            }
+            assert!(
+                e < 1e-13 * b.u[k].abs().max_element().max(1.0),
+                "{k}: {e:e}"
+            ); // measured 4.4e-16 of 1.7
         }
     }
 }
@@ -361,7 +406,11 @@ fn fft3_layout_and_round_trip() {
         let mut back = vec![0.0; grid.len()];
         fft.inverse(&mut spec, &mut back);
         let scale = (n * n * n) as f64;
-        let e = back.iter().zip(&f).map(|(b, a)| (b / scale - a).abs()).fold(0.0, f64::max);
+        let e = back
+            .iter()
+            .zip(&f)
+            .map(|(b, a)| (b / scale - a).abs())
+            .fold(0.0, f64::max);
         eprintln!("measured roundtrip n {n}: {e:e}");
         assert!(e < 1e-14, "n {n}: {e:e}"); // measured 7.8e-16
     }
@@ -449,7 +498,10 @@ fn taylor_green_decays_by_the_discrete_factor() {
         }
         let s = fluid.summary();
         let ke = 0.5 * p.density * dot(&u0, &u0) * h.powi(3) * factor.powi(6);
-        eprintln!("measured TG ke rel {:e}", (s.kinetic_energy - ke).abs() / ke);
+        eprintln!(
+            "measured TG ke rel {:e}",
+            (s.kinetic_energy - ke).abs() / ke
+        );
         assert!((s.kinetic_energy - ke).abs() < 1e-12 * ke); // measured 1.3e-14 (summation order)
         // Nodes hit the maximum of |u| for these (N, m).
         assert!((s.max_speed - amp * factor.powi(3)).abs() < 1e-13 * amp);
@@ -469,7 +521,11 @@ fn taylor_green_decays_by_the_discrete_factor() {
             }
         }
         let k = 2.0 * PI * m as f64;
-        eprintln!("measured TG advected n {n} m {m}: e/A {:e}, A k dt {:e}", e / small, small * k * p.dt);
+        eprintln!(
+            "measured TG advected n {n} m {m}: e/A {:e}, A k dt {:e}",
+            e / small,
+            small * k * p.dt
+        );
         // measured e/A = 1.0e-5, 6.0e-5, 9.9e-5 for A k Δt = 6.3e-5, 1.9e-4, 3.1e-4,
         // i.e. e ≈ (0.17 .. 0.32) A (A k Δt)
         assert!(e < 0.5 * small * (small * k * p.dt), "n {n} m {m}: {e:e}");
@@ -520,7 +576,15 @@ fn single_mode_matches_per_mode_formula() {
     ];
     // Generic, beyond the stored half (mx > N/2), and the special modes
     // where some or all m_α ∈ {0, N/2}.
-    for m in [[1, 2, 3], [6, 3, 7], [4, 0, 4], [4, 3, 0], [0, 0, 0], [0, 4, 0], [2, 2, 2]] {
+    for m in [
+        [1, 2, 3],
+        [6, 3, 7],
+        [4, 0, 4],
+        [4, 3, 0],
+        [0, 0, 0],
+        [0, 4, 0],
+        [2, 2, 2],
+    ] {
         let phase = |x: usize| {
             let (i, j, k) = (x % n, (x / n) % n, x / (n * n));
             let th = 2.0 * PI * ((m[0] * i + m[1] * j + m[2] * k) % n) as f64 / n as f64;
@@ -602,11 +666,17 @@ fn step_moves_points_the_right_way_and_is_deterministic() {
     let o = &a[2];
     assert!(o.u.iter().chain(&o.w).all(|v| v.is_finite()));
     let u0 = o.u[0];
-    assert!(u0.x > 0.0 && u0.y.abs() < 0.1 * u0.x && u0.z.abs() < 0.1 * u0.x, "{u0}");
+    assert!(
+        u0.x > 0.0 && u0.y.abs() < 0.1 * u0.x && u0.z.abs() < 0.1 * u0.x,
+        "{u0}"
+    );
     // The pushed point moves fastest; the opposite side of the ring, far away, barely.
     assert!(o.u.iter().all(|v| v.length() <= u0.length()));
     let w = o.w[l / 2];
-    assert!(w.z > 0.0 && w.x.abs() < 0.1 * w.z && w.y.abs() < 0.1 * w.z, "{w}");
+    assert!(
+        w.z > 0.0 && w.x.abs() < 0.1 * w.z && w.y.abs() < 0.1 * w.z,
+        "{w}"
+    );
     assert!(sa.kinetic_energy > 0.0 && sa.max_speed > 0.0);
 }
 
@@ -655,7 +725,9 @@ fn timing_step_vs_six_ffts() {
 
         let mut fft = Fft3::new(n);
         let mut real = rng.field(&p.grid);
-        let mut spec: Vec<Vec<Complex64>> = (0..3).map(|_| vec![Complex64::default(); fft.spectrum_len()]).collect();
+        let mut spec: Vec<Vec<Complex64>> = (0..3)
+            .map(|_| vec![Complex64::default(); fft.spectrum_len()])
+            .collect();
         let t0 = Instant::now();
         for _ in 0..reps {
             for c in 0..3 {

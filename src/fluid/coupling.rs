@@ -43,8 +43,8 @@ impl Axis {
         let mut idx = [0usize; PAD];
         let mut a = [0.0; PAD];
         let mut b = [0.0; PAD];
-        for t in 0..len {
-            idx[t] = (s.first - 1 + t as i64).rem_euclid(n) as usize;
+        for (t, it) in idx.iter_mut().enumerate().take(len) {
+            *it = (s.first - 1 + t as i64).rem_euclid(n) as usize;
         }
         a[1..=s.len].copy_from_slice(&s.w[..s.len]);
         let inv_2h = 0.5 / grid.h();
@@ -73,24 +73,25 @@ impl Support {
         }
     }
 
-    /// Visits every node of the grown support in a fixed order (z, y, x),
-    /// passing the linear index, δ_c(x - X) and G0 δ_c(x - X).
+    /// Visits every x-row of the grown support in a fixed order (z, y),
+    /// passing the linear index of node (0, ky, kz) of the row's y, z and
+    /// the row's factors (a_y a_z, b_y a_z, a_y b_z). A node's δ is
+    /// a_x a_y a_z and its G0 δ is (b_x a_y a_z, a_x b_y a_z, a_x a_y b_z),
+    /// so per row everything reduces to the two 1-D weight vectors a_x, b_x.
     #[inline]
-    fn for_each(&self, n: usize, mut f: impl FnMut(usize, f64, DVec3)) {
-        let (sx, sy, sz) = (&self.x, &self.y, &self.z);
+    fn for_each_row(&self, n: usize, mut f: impl FnMut(usize, f64, f64, f64)) {
+        let (sy, sz) = (&self.y, &self.z);
         for kz in 0..sz.len {
             let (az, bz) = (sz.a[kz], sz.b[kz]);
             let oz = n * sz.idx[kz];
             for ky in 0..sy.len {
                 let (ay, by) = (sy.a[ky], sy.b[ky]);
-                let oy = n * (sy.idx[ky] + oz);
-                let ayz = ay * az;
-                let (byz, aybz) = (by * az, ay * bz);
-                for kx in 0..sx.len {
-                    let (ax, bx) = (sx.a[kx], sx.b[kx]);
-                    let d = DVec3::new(bx * ayz, ax * byz, ax * aybz);
-                    f(sx.idx[kx] + oy, ax * ayz, d);
+                let (ayz, byz, aybz) = (ay * az, by * az, ay * bz);
+                // Corner rows of the grown cube carry nothing.
+                if ayz == 0.0 && byz == 0.0 && aybz == 0.0 {
+                    continue;
                 }
+                f(n * (sy.idx[ky] + oz), ayz, byz, aybz);
             }
         }
     }
@@ -115,11 +116,19 @@ pub fn spread(grid: &Grid, rod: &RodCoupling<'_>, fb: &mut VectorField) -> anyho
         let sup = Support::new(&kernel, grid, p);
         let f = f * rod.ds;
         let t = t * (0.5 * rod.ds);
-        sup.for_each(n, |i, w, d| {
-            let v = f * w + d.cross(t);
-            fx[i] += v.x;
-            fy[i] += v.y;
-            fz[i] += v.z;
+        let sx = &sup.x;
+        sup.for_each_row(n, |o, ayz, byz, aybz| {
+            // Node value F δ + (G0 δ) × T' = a_x P + b_x Q with
+            // P = F a_y a_z + (0, b_y a_z, a_y b_z) × T', Q = a_y a_z (e_x × T').
+            let pv = f * ayz + DVec3::new(0.0, byz, aybz).cross(t);
+            let qv = DVec3::new(0.0, -t.z, t.y) * ayz;
+            for kx in 0..sx.len {
+                let (ax, bx) = (sx.a[kx], sx.b[kx]);
+                let i = o + sx.idx[kx];
+                fx[i] += ax * pv.x + bx * qv.x;
+                fy[i] += ax * pv.y + bx * qv.y;
+                fz[i] += ax * pv.z + bx * qv.z;
+            }
         });
     }
     Ok(())
@@ -145,12 +154,21 @@ pub fn interpolate(
         .zip(out.u.par_iter_mut().zip(out.w.par_iter_mut()))
         .for_each(|(&p, (uk, wk))| {
             let sup = Support::new(&kernel, grid, p);
+            let sx = &sup.x;
             let mut su = DVec3::ZERO;
             let mut sw = DVec3::ZERO;
-            sup.for_each(n, |i, w, d| {
-                let v = DVec3::new(ux[i], uy[i], uz[i]);
-                su += v * w;
-                sw += v.cross(d);
+            sup.for_each_row(n, |o, ayz, byz, aybz| {
+                // Row sums A = Σ a_x u, B = Σ b_x u; then Σ u δ = a_y a_z A and
+                // Σ u × G0 δ = a_y a_z (B × e_x) + A × (0, b_y a_z, a_y b_z).
+                let (mut a, mut b) = (DVec3::ZERO, DVec3::ZERO);
+                for kx in 0..sx.len {
+                    let i = o + sx.idx[kx];
+                    let v = DVec3::new(ux[i], uy[i], uz[i]);
+                    a += v * sx.a[kx];
+                    b += v * sx.b[kx];
+                }
+                su += a * ayz;
+                sw += DVec3::new(0.0, b.z, -b.y) * ayz + a.cross(DVec3::new(0.0, byz, aybz));
             });
             *uk = su * h3;
             *wk = sw * (0.5 * h3);

@@ -59,8 +59,9 @@ impl CpuFluid {
 
     /// Zeroes f_b and spreads every rod into it, in order.
     pub fn spread_rods(&mut self, rods: &[RodCoupling<'_>]) -> anyhow::Result<()> {
+        let plane = self.params.grid.n * self.params.grid.n;
         for c in &mut self.fb.c {
-            c.fill(0.0);
+            c.par_chunks_mut(plane).for_each(|p| p.fill(0.0));
         }
         for rod in rods {
             spread(&self.params.grid, rod, &mut self.fb)?;
@@ -85,7 +86,13 @@ impl FluidBackend for CpuFluid {
         self.advance();
         out.resize_with(rods.len(), RodVelocity::default);
         for (rod, o) in rods.iter().zip(out.iter_mut()) {
-            interpolate(&self.params.grid, &self.u, rod.positions, rod.delta_width, o)?;
+            interpolate(
+                &self.params.grid,
+                &self.u,
+                rod.positions,
+                rod.delta_width,
+                o,
+            )?;
         }
         Ok(())
     }

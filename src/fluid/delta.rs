@@ -62,7 +62,9 @@ impl DeltaKernel {
         } else if (q - q.round()).abs() <= tol && q.round() >= 1.0 {
             q.round()
         } else {
-            bail!("delta width c = {c} over mesh width h = {h} is {q}; it must be a positive integer or 1/2")
+            bail!(
+                "delta width c = {c} over mesh width h = {h} is {q}; it must be a positive integer or 1/2"
+            )
         };
         let support = (4.0 * ratio) as usize;
         ensure!(

@@ -84,24 +84,64 @@ fn rhs_pass(
                         &u.c[1][row..row + n],
                         &u.c[2][row..row + n],
                     ];
-                    let fym = &f[rows[1]..rows[1] + n];
-                    let fyp = &f[rows[2]..rows[2] + n];
-                    let fzm = &f[rows[3]..rows[3] + n];
-                    let fzp = &f[rows[4]..rows[4] + n];
-                    for i in 0..n {
-                        let ip = if i + 1 == n { 0 } else { i + 1 };
-                        let im = if i == 0 { n - 1 } else { i - 1 };
+                    let nb = [
+                        &f[rows[1]..rows[1] + n],
+                        &f[rows[2]..rows[2] + n],
+                        &f[rows[3]..rows[3] + n],
+                        &f[rows[4]..rows[4] + n],
+                    ];
+                    let v = [vx, vy, vz];
+                    // Interior nodes have both x-neighbours in the row; the two
+                    // ends wrap. Keeping the wrap out of the loop lets it vectorise.
+                    let one = |i: usize, im: usize, ip: usize| {
                         let c0 = f0[i];
-                        // Upwind: difference towards where the flow comes from.
-                        let dx = if vx[i] > 0.0 { c0 - f0[im] } else { f0[ip] - c0 };
-                        let dy = if vy[i] > 0.0 { c0 - fym[i] } else { fyp[i] - c0 };
-                        let dz = if vz[i] > 0.0 { c0 - fzm[i] } else { fzp[i] - c0 };
-                        let adv = (vx[i] * dx + vy[i] * dy + vz[i] * dz) * inv_h;
-                        o[i] = op(c0, adv, o[i]);
+                        upwind(
+                            [v[0][i], v[1][i], v[2][i]],
+                            c0,
+                            [f0[im], nb[0][i], nb[2][i]],
+                            [f0[ip], nb[1][i], nb[3][i]],
+                        ) * inv_h
+                    };
+                    o[0] = op(f0[0], one(0, n - 1, 1 % n), o[0]);
+                    if n > 2 {
+                        // Equal-length windows, so the loop carries no bounds checks.
+                        let m = n - 2;
+                        let (c, xm, xp) = (&f0[1..=m], &f0[..m], &f0[2..]);
+                        let (ym, yp) = (&nb[0][1..=m], &nb[1][1..=m]);
+                        let (zm, zp) = (&nb[2][1..=m], &nb[3][1..=m]);
+                        let (wx, wy, wz) = (&vx[1..=m], &vy[1..=m], &vz[1..=m]);
+                        let oi = &mut o[1..=m];
+                        for i in 0..m {
+                            let a = upwind(
+                                [wx[i], wy[i], wz[i]],
+                                c[i],
+                                [xm[i], ym[i], zm[i]],
+                                [xp[i], yp[i], zp[i]],
+                            ) * inv_h;
+                            oi[i] = op(c[i], a, oi[i]);
+                        }
+                    }
+                    if n > 1 {
+                        o[n - 1] = op(f0[n - 1], one(n - 1, n - 2, 0), o[n - 1]);
                     }
                 }
             }
         });
+}
+
+/// h Σ_α u_α G±_α f at one node from the centre value and the minus/plus
+/// neighbours per direction. Both one-sided differences are formed and one
+/// is selected, so the choice compiles to a blend, not a branch on the
+/// (often random-signed) velocity.
+#[inline(always)]
+fn upwind(v: [f64; 3], c0: f64, minus: [f64; 3], plus: [f64; 3]) -> f64 {
+    let mut s = 0.0;
+    for a in 0..3 {
+        let back = c0 - minus[a];
+        let fwd = plus[a] - c0;
+        s += v[a] * if v[a] > 0.0 { back } else { fwd };
+    }
+    s
 }
 
 /// Per-thread buffers of `Fft3`, allocated once.
