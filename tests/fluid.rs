@@ -332,7 +332,7 @@ fn spreading_and_interpolation_are_adjoint() {
                 "measured adjoint n {n} c {ratio}h: {:e}",
                 (lhs - rhs).abs() / scale
             );
-            // measured ≤ 2.2e-16 relative
+            // measured ≤ 4.5e-16 relative
             assert!(
                 (lhs - rhs).abs() < 1e-13 * scale,
                 "n {n} c {ratio}h: {lhs} {rhs}"

@@ -50,9 +50,9 @@ impl CpuFluid {
         Ok(())
     }
 
-    /// The body force f_b of the last step (before it became the
-    /// right-hand side it is overwritten, so this is only meaningful
-    /// between `spread_rods` and `advance`).
+    /// f_b as spread by the last `spread_rods`. `advance` overwrites it
+    /// with the right-hand side r of (57), so it is meaningful only between
+    /// the two.
     pub fn body_force(&self) -> &VectorField {
         &self.fb
     }
