@@ -65,7 +65,10 @@ pub enum BackendKind {
 }
 
 /// Build the backend a validated scene runs on.
-pub fn create(kind: BackendKind, scene: &crate::scene::Scene) -> anyhow::Result<Box<dyn FluidBackend>> {
+pub fn create(
+    kind: BackendKind,
+    scene: &crate::scene::Scene,
+) -> anyhow::Result<Box<dyn FluidBackend>> {
     let params = crate::fluid::FluidParams {
         grid: scene.grid(),
         density: scene.fluid.density,

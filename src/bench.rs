@@ -35,28 +35,51 @@ pub struct BenchReport {
 /// The benchmark scene at N³: the convergence-study ring (p = 3, ε = 0.1,
 /// a = a3 = 0.3), with δ width h and the requested number of points.
 pub fn scene_for(cells: usize, points: usize) -> Result<Scene> {
-    let base = BUILTIN.iter().find(|(k, _)| *k == "converge-64").expect("built-in").1;
+    let base = BUILTIN
+        .iter()
+        .find(|(k, _)| *k == "converge-64")
+        .expect("built-in")
+        .1;
     let mut s = Scene::from_toml(base, "converge-64")?;
     s.domain.cells = cells;
     s.rod[0].points = points;
     s.rod[0].delta_width = None;
     s.time.dt = 0.01;
-    s.validate().map_err(|p| anyhow::anyhow!("benchmark scene at {cells}³ with {points} points: {}", p.join("; ")))?;
+    s.validate().map_err(|p| {
+        anyhow::anyhow!(
+            "benchmark scene at {cells}³ with {points} points: {}",
+            p.join("; ")
+        )
+    })?;
     Ok(s)
 }
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
-pub fn run(kind: BackendKind, cells: &[usize], points: &[usize], steps: usize, json: Option<&Path>) -> Result<()> {
+pub fn run(
+    kind: BackendKind,
+    cells: &[usize],
+    points: &[usize],
+    steps: usize,
+    json: Option<&Path>,
+) -> Result<()> {
     if steps == 0 {
         anyhow::bail!("--steps 0: need at least one timed step");
     }
     if !points.is_empty() && points.len() != cells.len() {
-        anyhow::bail!("--points has {} values but --cells has {}; give one per size or none", points.len(), cells.len());
+        anyhow::bail!(
+            "--points has {} values but --cells has {}; give one per size or none",
+            points.len(),
+            cells.len()
+        );
     }
     let machine = machine_description();
     println!("ibrod bench on {machine}");
@@ -108,7 +131,11 @@ pub fn run(kind: BackendKind, cells: &[usize], points: &[usize], steps: usize, j
         rows.push(row);
     }
     if let Some(path) = json {
-        let report = BenchReport { ibrod_version: env!("CARGO_PKG_VERSION").into(), machine, rows };
+        let report = BenchReport {
+            ibrod_version: env!("CARGO_PKG_VERSION").into(),
+            machine,
+            rows,
+        };
         std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
             .with_context(|| format!("cannot write {}", path.display()))?;
         println!("wrote {}", path.display());
@@ -120,8 +147,14 @@ pub fn run(kind: BackendKind, cells: &[usize], points: &[usize], steps: usize, j
 pub fn machine_description() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     format!("{model}, {cores} cores")
 }

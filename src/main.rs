@@ -1,6 +1,6 @@
 //! The `ibrod` command line: parse, call the library, report.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use ibrod::backend::BackendKind;
 use ibrod::output::{RunDir, slug};
@@ -13,7 +13,11 @@ use std::process::ExitCode;
 use std::time::{Instant, SystemTime};
 
 #[derive(Parser)]
-#[command(name = "ibrod", version, about = "Elastic rods with twist and bend in a viscous fluid (generalized IB method)")]
+#[command(
+    name = "ibrod",
+    version,
+    about = "Elastic rods with twist and bend in a viscous fluid (generalized IB method)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -68,7 +72,14 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, backend, end, steps, force } => run(&scene, out, backend, end, steps, force),
+        Command::Run {
+            scene,
+            out,
+            backend,
+            end,
+            steps,
+            force,
+        } => run(&scene, out, backend, end, steps, force),
         Command::Scenes => {
             scenes();
             Ok(())
@@ -77,9 +88,13 @@ fn main() -> ExitCode {
             info();
             Ok(())
         }
-        Command::Bench { backend, cells, points, steps, json } => {
-            ibrod::bench::run(backend, &cells, &points, steps, json.as_deref())
-        }
+        Command::Bench {
+            backend,
+            cells,
+            points,
+            steps,
+            json,
+        } => ibrod::bench::run(backend, &cells, &points, steps, json.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -105,8 +120,13 @@ fn scenes() {
 fn info() {
     println!("ibrod {}", env!("CARGO_PKG_VERSION"));
     println!("backends:");
-    println!("  cpu   f64, rustfft/realfft, {} rayon threads (set RAYON_NUM_THREADS to change)", rayon::current_num_threads());
-    println!("  gpu   not in this build yet (wgpu kernels come with the GPU backend); --backend auto uses cpu");
+    println!(
+        "  cpu   f64, rustfft/realfft, {} rayon threads (set RAYON_NUM_THREADS to change)",
+        rayon::current_num_threads()
+    );
+    println!(
+        "  gpu   not in this build yet (wgpu kernels come with the GPU backend); --backend auto uses cpu"
+    );
 }
 
 fn run(
@@ -130,7 +150,9 @@ fn run(
     };
     let started = SystemTime::now();
     let out = out.unwrap_or_else(|| {
-        let stamp = humantime::format_rfc3339_seconds(started).to_string().replace([':', '-'], "");
+        let stamp = humantime::format_rfc3339_seconds(started)
+            .to_string()
+            .replace([':', '-'], "");
         PathBuf::from("runs").join(format!("{}-{}", slug(&key), stamp.trim_end_matches('Z')))
     });
     for w in scene.warnings() {
@@ -156,15 +178,20 @@ fn run(
         warnings: scene.warnings(),
         length_drift: None,
     };
-    println!("ibrod: scene '{key}' ({}), {steps} steps on {backend_name}", scene.name);
+    println!(
+        "ibrod: scene '{key}' ({}), {steps} steps on {backend_name}",
+        scene.name
+    );
     println!("ibrod: writing to {}", out.display());
 
     let interactive = std::io::stderr().is_terminal();
     let bar = if interactive {
         let b = ProgressBar::new(steps);
         b.set_style(
-            ProgressStyle::with_template("{bar:30} {pos}/{len} steps  t = {msg} s  {per_sec}  ETA {eta}")
-                .expect("valid template"),
+            ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} steps  t = {msg} s  {per_sec}  ETA {eta}",
+            )
+            .expect("valid template"),
         );
         Some(b)
     } else {
@@ -180,7 +207,10 @@ fn run(
             last_log = Instant::now();
             let rate = p.step as f64 / t0.elapsed().as_secs_f64().max(1e-9);
             let eta = (p.steps - p.step) as f64 / rate.max(1e-9);
-            eprintln!("step {}/{}  t = {:.3} s  {rate:.1} steps/s  ETA {eta:.0} s", p.step, p.steps, p.time);
+            eprintln!(
+                "step {}/{}  t = {:.3} s  {rate:.1} steps/s  ETA {eta:.0} s",
+                p.step, p.steps, p.time
+            );
         }
     };
     let result = ibrod::sim::run(&mut sim, &mut dir, &mut info, steps, &mut report);
@@ -193,5 +223,11 @@ fn run(
         info.steps_done, info.time_reached, info.wall_seconds, info.steps_per_second
     );
     println!("ibrod: outputs in {}", out.display());
-    result.with_context(|| format!("every output up to the stop is in {}", out.display()))
+    if result.is_err() {
+        eprintln!(
+            "ibrod: every output up to the stop was written to {}",
+            out.display()
+        );
+    }
+    result
 }

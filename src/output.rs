@@ -62,7 +62,10 @@ impl RunDir {
     pub fn create(path: &Path, force: bool) -> Result<RunDir> {
         if path.exists() {
             if !path.is_dir() {
-                anyhow::bail!("output path {} exists and is not a directory", path.display());
+                anyhow::bail!(
+                    "output path {} exists and is not a directory",
+                    path.display()
+                );
             }
             let non_empty = fs::read_dir(path)
                 .with_context(|| format!("cannot list output directory {}", path.display()))?
@@ -82,12 +85,17 @@ impl RunDir {
         let mut diagnostics = BufWriter::new(file);
         writeln!(diagnostics, "{DIAGNOSTICS_HEADER}")?;
         diagnostics.flush()?;
-        Ok(RunDir { path: path.to_path_buf(), diagnostics })
+        Ok(RunDir {
+            path: path.to_path_buf(),
+            diagnostics,
+        })
     }
 
     pub fn write_diagnostics(&mut self, d: &Diagnostics) -> Result<()> {
         writeln!(self.diagnostics, "{}", d.csv_row())?;
-        self.diagnostics.flush().context("cannot write diagnostics.csv")?;
+        self.diagnostics
+            .flush()
+            .context("cannot write diagnostics.csv")?;
         Ok(())
     }
 
@@ -129,11 +137,15 @@ pub fn write_rod_csv(path: &Path, rod: &Rod) -> Result<()> {
 
 /// Parse a rod snapshot back: (positions, triads).
 pub fn read_rod_csv(path: &Path) -> Result<(Vec<glam::DVec3>, Vec<glam::DMat3>)> {
-    let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut lines = text.lines();
     let header = lines.next().unwrap_or_default();
     if header != ROD_HEADER {
-        anyhow::bail!("{}: header is '{header}', expected '{ROD_HEADER}'", path.display());
+        anyhow::bail!(
+            "{}: header is '{header}', expected '{ROD_HEADER}'",
+            path.display()
+        );
     }
     let mut xs = Vec::new();
     let mut ds = Vec::new();
@@ -144,7 +156,12 @@ pub fn read_rod_csv(path: &Path) -> Result<(Vec<glam::DVec3>, Vec<glam::DMat3>)>
             .collect::<Result<_, _>>()
             .with_context(|| format!("{} line {}: not a number", path.display(), i + 2))?;
         if v.len() != 12 {
-            anyhow::bail!("{} line {}: {} columns, expected 12", path.display(), i + 2, v.len());
+            anyhow::bail!(
+                "{} line {}: {} columns, expected 12",
+                path.display(),
+                i + 2,
+                v.len()
+            );
         }
         xs.push(glam::DVec3::new(v[0], v[1], v[2]));
         ds.push(glam::DMat3::from_cols(

@@ -105,7 +105,10 @@ fn default_rod_every() -> u64 {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { diagnostics_every: default_diagnostics_every(), rod_every: default_rod_every() }
+        Output {
+            diagnostics_every: default_diagnostics_every(),
+            rod_every: default_rod_every(),
+        }
     }
 }
 
@@ -138,10 +141,22 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("fig8c", include_str!("../assets/scenes/fig8c.toml")),
     ("fig8d", include_str!("../assets/scenes/fig8d.toml")),
     ("fig9", include_str!("../assets/scenes/fig9.toml")),
-    ("converge-32", include_str!("../assets/scenes/converge-32.toml")),
-    ("converge-64", include_str!("../assets/scenes/converge-64.toml")),
-    ("converge-128", include_str!("../assets/scenes/converge-128.toml")),
-    ("converge-256", include_str!("../assets/scenes/converge-256.toml")),
+    (
+        "converge-32",
+        include_str!("../assets/scenes/converge-32.toml"),
+    ),
+    (
+        "converge-64",
+        include_str!("../assets/scenes/converge-64.toml"),
+    ),
+    (
+        "converge-128",
+        include_str!("../assets/scenes/converge-128.toml"),
+    ),
+    (
+        "converge-256",
+        include_str!("../assets/scenes/converge-256.toml"),
+    ),
 ];
 
 impl Scene {
@@ -151,14 +166,20 @@ impl Scene {
             source_name: source_name.to_string(),
             problems: vec![e.to_string().trim_end().replace('\n', "\n    ")],
         })?;
-        scene.validate().map_err(|problems| SceneError { source_name: source_name.to_string(), problems })?;
+        scene.validate().map_err(|problems| SceneError {
+            source_name: source_name.to_string(),
+            problems,
+        })?;
         Ok(scene)
     }
 
     /// A built-in scene by name, or a path to a TOML file.
     pub fn load(name_or_path: &str) -> anyhow::Result<(String, Scene)> {
         if let Some((key, text)) = BUILTIN.iter().find(|(k, _)| *k == name_or_path) {
-            return Ok((key.to_string(), Scene::from_toml(text, &format!("built-in '{key}'"))?));
+            return Ok((
+                key.to_string(),
+                Scene::from_toml(text, &format!("built-in '{key}'"))?,
+            ));
         }
         let path = Path::new(name_or_path);
         if !path.exists() {
@@ -170,7 +191,10 @@ impl Scene {
         }
         let text = std::fs::read_to_string(path)
             .map_err(|e| anyhow::anyhow!("cannot read scene file {}: {e}", path.display()))?;
-        let key = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        let key = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into());
         Ok((key, Scene::from_toml(&text, &path.display().to_string())?))
     }
 
@@ -202,24 +226,39 @@ impl Scene {
         let d = &self.domain;
         positive(&mut p, "domain.length", d.length);
         if !(d.cells.is_power_of_two() && (8..=1024).contains(&d.cells)) {
-            p.push(format!("domain.cells = {}: must be a power of two in 8..=1024", d.cells));
+            p.push(format!(
+                "domain.cells = {}: must be a power of two in 8..=1024",
+                d.cells
+            ));
         }
         positive(&mut p, "fluid.density", self.fluid.density);
         positive(&mut p, "fluid.viscosity", self.fluid.viscosity);
         positive(&mut p, "time.dt", self.time.dt);
         positive(&mut p, "time.end", self.time.end);
         if self.time.dt > 0.0 && self.time.end > 0.0 && self.time.end < self.time.dt {
-            p.push(format!("time.end = {}: must be at least time.dt = {}", self.time.end, self.time.dt));
+            p.push(format!(
+                "time.end = {}: must be at least time.dt = {}",
+                self.time.end, self.time.dt
+            ));
         }
         if self.output.diagnostics_every == 0 {
-            p.push("output.diagnostics_every = 0: must be at least 1 (steps between diagnostics rows)".into());
+            p.push(
+                "output.diagnostics_every = 0: must be at least 1 (steps between diagnostics rows)"
+                    .into(),
+            );
         }
         match self.rod.len() {
             0 => p.push("[[rod]]: the scene has no rod; add one [[rod]] table".into()),
             1 => {}
-            n => p.push(format!("[[rod]]: {n} rods given; this version simulates exactly one rod per scene")),
+            n => p.push(format!(
+                "[[rod]]: {n} rods given; this version simulates exactly one rod per scene"
+            )),
         }
-        let h = if d.length > 0.0 && d.cells > 0 { d.length / d.cells as f64 } else { f64::NAN };
+        let h = if d.length > 0.0 && d.cells > 0 {
+            d.length / d.cells as f64
+        } else {
+            f64::NAN
+        };
         for (i, r) in self.rod.iter().enumerate() {
             validate_rod(&mut p, &format!("rod[{i}]"), r, d.length, h);
         }
@@ -229,7 +268,12 @@ impl Scene {
     /// The material and shape of rod `i` (the scene must be valid).
     pub fn rod_setup(&self, i: usize) -> (TwistedRing, Material, f64) {
         let r = &self.resolved().rod[i];
-        let m = Material::isotropic(r.bend_modulus, r.twist_modulus, r.shear_modulus, r.stretch_modulus);
+        let m = Material::isotropic(
+            r.bend_modulus,
+            r.twist_modulus,
+            r.shear_modulus,
+            r.stretch_modulus,
+        );
         let ring = TwistedRing {
             radius: r.radius,
             points: r.points,
@@ -285,15 +329,23 @@ fn validate_rod(p: &mut Vec<String>, key: &str, r: &RodSpec, box_len: f64, h: f6
         p.push(format!("{key}.points = {}: must be at least 8", r.points));
     }
     if r.points > 1_000_000 {
-        p.push(format!("{key}.points = {}: must be at most 1000000", r.points));
+        p.push(format!(
+            "{key}.points = {}: must be at most 1000000",
+            r.points
+        ));
     }
     if !r.perturbation.is_finite() {
-        p.push(format!("{key}.perturbation = {}: must be a finite number", r.perturbation));
+        p.push(format!(
+            "{key}.perturbation = {}: must be a finite number",
+            r.perturbation
+        ));
     }
     if let Some(c) = r.center
         && c.iter().any(|v| !v.is_finite())
     {
-        p.push(format!("{key}.center = {c:?}: every component must be finite"));
+        p.push(format!(
+            "{key}.center = {c:?}: every component must be finite"
+        ));
     }
     let c = r.delta_width.unwrap_or(h);
     if let Some(cw) = r.delta_width {
@@ -311,7 +363,10 @@ fn validate_rod(p: &mut Vec<String>, key: &str, r: &RodSpec, box_len: f64, h: f6
                 h * ratio.ceil().max(1.0)
             ));
         } else if 4.0 * ratio > 64.0 {
-            p.push(format!("{key}.delta_width = {c}: the δ support would be {} points wide; at most 64", 4.0 * ratio));
+            p.push(format!(
+                "{key}.delta_width = {c}: the δ support would be {} points wide; at most 64",
+                4.0 * ratio
+            ));
         }
     }
     if r.radius > 0.0 && box_len > 0.0 && c > 0.0 {

@@ -72,7 +72,11 @@ impl Simulation {
         let time = step as f64 * dt;
         self.backend
             .step(&[coupling], &mut self.velocity)
-            .map_err(|e| Blowup { step, time, what: format!("fluid backend failed: {e:#}") })?;
+            .map_err(|e| Blowup {
+                step,
+                time,
+                what: format!("fluid backend failed: {e:#}"),
+            })?;
         let v = &self.velocity[0];
         let mut speed: f64 = 0.0;
         for (u, w) in v.u.iter().zip(&v.w) {
@@ -199,14 +203,21 @@ pub fn run(
             let d = sim.diagnostics();
             dir.write_diagnostics(&d)?;
             if let Some(what) = non_finite(&d) {
-                result = Err(anyhow::Error::new(Blowup { step: sim.step, time: sim.time(), what }));
+                result = Err(anyhow::Error::new(Blowup {
+                    step: sim.step,
+                    time: sim.time(),
+                    what,
+                }));
                 break;
             }
             if d.cfl > 1.0 {
                 result = Err(anyhow::Error::new(Blowup {
                     step: sim.step,
                     time: sim.time(),
-                    what: format!("CFL number of the fluid max|u| Δt / h = {:.3} exceeds 1; lower time.dt", d.cfl),
+                    what: format!(
+                        "CFL number of the fluid max|u| Δt / h = {:.3} exceeds 1; lower time.dt",
+                        d.cfl
+                    ),
                 }));
                 break;
             }
@@ -214,11 +225,16 @@ pub fn run(
         if out.rod_every > 0 && (sim.step % out.rod_every == 0 || last) {
             dir.write_rod(sim.step, &sim.rod)?;
         }
-        progress(&Progress { step: sim.step, steps: end_step, time: sim.time() });
+        progress(&Progress {
+            step: sim.step,
+            steps: end_step,
+            time: sim.time(),
+        });
     }
     let wall = start.elapsed().as_secs_f64();
     let done = sim.step - (end_step - steps);
-    info.finished = Some(humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string());
+    info.finished =
+        Some(humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string());
     info.steps_done = done;
     info.time_reached = sim.time();
     info.wall_seconds = wall;

@@ -50,10 +50,21 @@ fn run_writes_diagnostics_snapshots_and_run_json() {
     let scene = write_scene(tmp.path(), &tiny_scene(0.01, 0.1));
     let out = tmp.path().join("out");
     let o = ibrod()
-        .args(["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
-    assert!(o.status.success(), "run failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "run failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 
     let diag = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
     let mut lines = diag.lines();
@@ -61,14 +72,23 @@ fn run_writes_diagnostics_snapshots_and_run_json() {
         lines.next().unwrap(),
         "step,time,length,elastic_energy,kinetic_energy,max_speed,cfl,twist,writhe,link,min_distance"
     );
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
     // end = 0.2 s at Δt = 0.01 is 20 steps: rows at 0, 5, 10, 15, 20.
     let steps: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     assert_eq!(steps, vec![0.0, 5.0, 10.0, 15.0, 20.0]);
-    assert!((rows[4][1] - 0.2).abs() < 1e-12, "time column: {}", rows[4][1]);
+    assert!(
+        (rows[4][1] - 0.2).abs() < 1e-12,
+        "time column: {}",
+        rows[4][1]
+    );
     for r in &rows {
         assert_eq!(r.len(), 11);
-        assert!(r.iter().all(|v| v.is_finite()), "non-finite diagnostics row {r:?}");
+        assert!(
+            r.iter().all(|v| v.is_finite()),
+            "non-finite diagnostics row {r:?}"
+        );
         // Lk of a p = 3 ring stays 3 without a crossing.
         assert!((r[9] - 3.0).abs() < 1e-6, "link = {}", r[9]);
     }
@@ -82,10 +102,14 @@ fn run_writes_diagnostics_snapshots_and_run_json() {
     }
     assert!(!out.join("rod/00000005.csv").exists());
 
-    let info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(info["status"], "completed");
     assert_eq!(info["steps_done"], 20);
-    assert_eq!(info["scene"]["rod"][0]["delta_width"], 0.625, "defaults are filled in");
+    assert_eq!(
+        info["scene"]["rod"][0]["delta_width"], 0.625,
+        "defaults are filled in"
+    );
     assert!(info["backend"].as_str().unwrap().starts_with("cpu"));
     assert!(info["started"].is_string() && info["finished"].is_string());
     assert!(info["wall_seconds"].as_f64().unwrap() > 0.0);
@@ -98,12 +122,27 @@ fn run_refuses_non_empty_output_without_force() {
     let out = tmp.path().join("out");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("keep.txt"), "precious").unwrap();
-    let args = ["run", scene.to_str().unwrap(), "--backend", "cpu", "--steps", "2", "--out", out.to_str().unwrap()];
+    let args = [
+        "run",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--steps",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
     let o = ibrod().args(args).output().unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("not empty") && err.contains("--force"), "{err}");
-    assert_eq!(std::fs::read_to_string(out.join("keep.txt")).unwrap(), "precious");
+    assert!(
+        err.contains("not empty") && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "precious"
+    );
     let o = ibrod().args(args).arg("--force").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("run.json").exists());
@@ -113,21 +152,45 @@ fn run_refuses_non_empty_output_without_force() {
 fn blow_up_stops_with_a_clear_message_and_keeps_outputs() {
     let tmp = tempfile::tempdir().unwrap();
     // Δt = 2 s with b = 54 is far beyond the explicit coupling's stability limit.
-    let scene = write_scene(tmp.path(), &tiny_scene(2.0, 10.0).replace("end = 0.2", "end = 400.0"));
+    let scene = write_scene(
+        tmp.path(),
+        &tiny_scene(2.0, 10.0).replace("end = 0.2", "end = 400.0"),
+    );
     let out = tmp.path().join("out");
     let o = ibrod()
-        .args(["run", scene.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
-    assert!(!o.status.success(), "a blow-up must give a non-zero exit code");
+    assert!(
+        !o.status.success(),
+        "a blow-up must give a non-zero exit code"
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("run stopped at step"), "{err}");
     assert!(err.contains("CFL") || err.contains("non-finite"), "{err}");
-    assert!(err.contains("time.dt"), "the message says what to change: {err}");
+    assert!(
+        err.contains("time.dt"),
+        "the message says what to change: {err}"
+    );
     let diag = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
-    assert!(diag.lines().count() >= 3, "header, the initial row and the failing row are on disk:\n{diag}");
-    let info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
-    assert!(info["status"].as_str().unwrap().starts_with("stopped"), "{}", info["status"]);
+    assert!(
+        diag.lines().count() >= 3,
+        "header, the initial row and the failing row are on disk:\n{diag}"
+    );
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert!(
+        info["status"].as_str().unwrap().starts_with("stopped"),
+        "{}",
+        info["status"]
+    );
 }
 
 #[test]
@@ -135,15 +198,35 @@ fn scenes_lists_every_builtin_and_bad_names_are_explained() {
     let o = ibrod().arg("scenes").output().unwrap();
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
-    for key in ["quick", "fig3", "fig4", "fig5", "fig6", "fig8a", "fig8d", "fig9", "converge-32", "converge-256"] {
-        assert!(text.lines().any(|l| l.starts_with(key)), "{key} missing from:\n{text}");
+    for key in [
+        "quick",
+        "fig3",
+        "fig4",
+        "fig5",
+        "fig6",
+        "fig8a",
+        "fig8d",
+        "fig9",
+        "converge-32",
+        "converge-256",
+    ] {
+        assert!(
+            text.lines().any(|l| l.starts_with(key)),
+            "{key} missing from:\n{text}"
+        );
     }
     assert!(!text.contains("invalid"), "{text}");
     let o = ibrod().args(["run", "no-such-scene"]).output().unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("no-such-scene") && err.contains("quick"), "{err}");
-    let o = ibrod().args(["run", "quick", "--backend", "gpu", "--steps", "1"]).output().unwrap();
+    assert!(
+        err.contains("no-such-scene") && err.contains("quick"),
+        "{err}"
+    );
+    let o = ibrod()
+        .args(["run", "quick", "--backend", "gpu", "--steps", "1"])
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--backend cpu"));
 }

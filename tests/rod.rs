@@ -740,3 +740,47 @@ fn topology_is_deterministic() {
         assert_eq!(min_distance(&rod.x, 5).to_bits(), m0.to_bits());
     }
 }
+
+/// A known value that symmetry does not give: every simple closed curve on a
+/// sphere has zero writhe. (Its Frenet frame exists everywhere since κ ≥ 1/R;
+/// the total torsion of a closed spherical curve vanishes, so Wr equals the
+/// integer Frenet self-linking number, and Wr is continuous along an isotopy
+/// on the sphere to a great circle, where it is 0.) The polygon's vertices
+/// lie on the sphere but its edges do not, so Wr → 0 at second order in Δs.
+#[test]
+fn writhe_of_a_spherical_curve_vanishes_at_second_order() {
+    // Azimuth t is monotone, so the curve is simple; no mirror symmetry.
+    let curve = |l: usize| {
+        closed_curve(l, |t| {
+            let z = 0.9 * (3.0 * t).sin() + 0.5 * (2.0 * t + 0.7).cos() - 0.3 * (5.0 * t).sin();
+            DVec3::new(t.cos(), t.sin(), z).normalize() * 2.0
+        })
+    };
+    let wr: Vec<f64> = [100, 200, 400, 800]
+        .iter()
+        .map(|&l| writhe(&curve(l)))
+        .collect();
+    println!("spherical curve Wr at l = 100..800: {wr:?}");
+    // Measured (l = 800): |Wr| ≈ 4e-6, ratios ≈ 4 per halving.
+    assert!(wr[3].abs() < 1e-4, "Wr = {}", wr[3]);
+    for k in 0..3 {
+        let ratio = wr[k] / wr[k + 1];
+        assert!(
+            (3.5..4.5).contains(&ratio),
+            "ratio {ratio} at step {k}: {wr:?}"
+        );
+    }
+    // Off the sphere the same curve has a writhe clearly above the residual,
+    // so the test can tell a spherical curve from another.
+    let tilted: Vec<DVec3> = curve(400)
+        .iter()
+        .map(|p| DVec3::new(p.x, p.y, 3.0 * p.z))
+        .collect();
+    // Measured 1.5e-3 at l = 400, 70× the spherical residual at the same l.
+    let wr_off = writhe(&tilted);
+    assert!(
+        wr_off.abs() > 30.0 * wr[2].abs(),
+        "off the sphere Wr = {wr_off}, on it {}",
+        wr[2]
+    );
+}

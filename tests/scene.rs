@@ -4,7 +4,12 @@
 use ibrod::scene::{BUILTIN, Scene};
 
 fn quick() -> String {
-    BUILTIN.iter().find(|(k, _)| *k == "quick").unwrap().1.to_string()
+    BUILTIN
+        .iter()
+        .find(|(k, _)| *k == "quick")
+        .unwrap()
+        .1
+        .to_string()
 }
 
 /// Replace the first line starting with `key =` by `key = value`.
@@ -53,31 +58,70 @@ fn bad_values_name_their_key_and_range() {
         (with(&q, "viscosity", "0.0"), "fluid.viscosity = 0", "> 0"),
         (with(&q, "density", "nan"), "fluid.density = NaN", "finite"),
         (with(&q, "dt", "0.0"), "time.dt = 0", "> 0"),
-        (with(&q, "end", "0.001"), "time.end = 0.001", "at least time.dt"),
+        (
+            with(&q, "end", "0.001"),
+            "time.end = 0.001",
+            "at least time.dt",
+        ),
         (with(&q, "points", "4"), "rod[0].points = 4", "at least 8"),
-        (with(&q, "bend_modulus", "-0.3"), "rod[0].bend_modulus = -0.3", "> 0"),
-        (with(&q, "twist_modulus", "0"), "rod[0].twist_modulus = 0", "> 0"),
-        (with(&q, "shear_modulus", "-5"), "rod[0].shear_modulus = -5", "> 0"),
-        (with(&q, "stretch_modulus", "0"), "rod[0].stretch_modulus = 0", "> 0"),
-        (with(&q, "radius", "4.8"), "rod[0].radius = 4.8", "does not fit"),
-        (with(&q, "diagnostics_every", "0"), "output.diagnostics_every = 0", "at least 1"),
+        (
+            with(&q, "bend_modulus", "-0.3"),
+            "rod[0].bend_modulus = -0.3",
+            "> 0",
+        ),
+        (
+            with(&q, "twist_modulus", "0"),
+            "rod[0].twist_modulus = 0",
+            "> 0",
+        ),
+        (
+            with(&q, "shear_modulus", "-5"),
+            "rod[0].shear_modulus = -5",
+            "> 0",
+        ),
+        (
+            with(&q, "stretch_modulus", "0"),
+            "rod[0].stretch_modulus = 0",
+            "> 0",
+        ),
+        (
+            with(&q, "radius", "4.8"),
+            "rod[0].radius = 4.8",
+            "does not fit",
+        ),
+        (
+            with(&q, "diagnostics_every", "0"),
+            "output.diagnostics_every = 0",
+            "at least 1",
+        ),
     ];
     for (text, key, range) in cases {
         let e = error_of(&text);
         assert!(e.contains(key), "error does not name '{key}':\n{e}");
-        assert!(e.contains(range), "error for '{key}' does not give the range '{range}':\n{e}");
+        assert!(
+            e.contains(range),
+            "error for '{key}' does not give the range '{range}':\n{e}"
+        );
     }
 }
 
 #[test]
 fn delta_width_must_be_integer_or_half_multiple_of_h() {
     let q = quick(); // h = 0.3125
-    let add = |c: &str| q.replace("stretch_modulus = 54.0", &format!("stretch_modulus = 54.0\ndelta_width = {c}"));
+    let add = |c: &str| {
+        q.replace(
+            "stretch_modulus = 54.0",
+            &format!("stretch_modulus = 54.0\ndelta_width = {c}"),
+        )
+    };
     for ok in ["0.3125", "0.625", "0.15625"] {
         Scene::from_toml(&add(ok), "t").unwrap_or_else(|e| panic!("c = {ok} rejected: {e}"));
     }
     let e = error_of(&add("0.4"));
-    assert!(e.contains("rod[0].delta_width = 0.4") && e.contains("positive integer or 1/2"), "{e}");
+    assert!(
+        e.contains("rod[0].delta_width = 0.4") && e.contains("positive integer or 1/2"),
+        "{e}"
+    );
     let e = error_of(&add("-0.3125"));
     assert!(e.contains("rod[0].delta_width = -0.3125"), "{e}");
 }
@@ -100,14 +144,20 @@ fn impossible_equilibrium_is_rejected() {
     // (19): |sin β| = a3 p / (b r0² + a3 - a) must stay below 1.
     let q = with(&with(&quick(), "stretch_modulus", "0.01"), "twists", "40");
     let e = error_of(&q);
-    assert!(e.contains("rod[0].twists = 40") && e.contains("(19)"), "{e}");
+    assert!(
+        e.contains("rod[0].twists = 40") && e.contains("(19)"),
+        "{e}"
+    );
 }
 
 #[test]
 fn all_problems_are_reported_at_once() {
     let q = with(&with(&quick(), "cells", "30"), "points", "3");
     let e = error_of(&q);
-    assert!(e.contains("domain.cells") && e.contains("rod[0].points"), "{e}");
+    assert!(
+        e.contains("domain.cells") && e.contains("rod[0].points"),
+        "{e}"
+    );
 }
 
 #[test]

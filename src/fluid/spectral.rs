@@ -417,3 +417,33 @@ impl SpectralSolver {
         }
     }
 }
+
+/// Median wall time (ms) of the six 3D real FFTs one step needs (three
+/// forward, three inverse) with the same plans the solver uses: the floor
+/// that `ibrod bench` compares a whole step against.
+pub fn time_six_ffts_ms(grid: Grid, reps: usize) -> f64 {
+    let n = grid.n;
+    let mut fft = Fft3::new(n);
+    let mut real = vec![0.0; n * n * n];
+    let mut spec = vec![Complex64::default(); fft.spectrum_len()];
+    let mut times = Vec::with_capacity(reps.max(1));
+    for rep in 0..reps.max(1) + 1 {
+        let mut ms = 0.0;
+        for _ in 0..3 {
+            // Refill outside the timed region: both transforms use their input as scratch.
+            real.iter_mut()
+                .enumerate()
+                .for_each(|(i, v)| *v = (i % 7) as f64);
+            let t = std::time::Instant::now();
+            fft.forward(&mut real, &mut spec);
+            fft.inverse(&mut spec, &mut real);
+            ms += t.elapsed().as_secs_f64() * 1e3;
+        }
+        // The first repetition warms caches and page tables.
+        if rep > 0 {
+            times.push(ms);
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
