@@ -8,6 +8,7 @@
 pub mod backend;
 pub mod bench;
 pub mod fluid;
+pub mod gpu;
 pub mod output;
 pub mod rod;
 pub mod scene;

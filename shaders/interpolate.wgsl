@@ -1,0 +1,110 @@
+// Interpolation (59)-(60) of U and W at the rod points (the old positions).
+//
+// One workgroup per point over its δ support grown by one node. The curl is
+// moved onto the weights by summation by parts (as in the CPU oracle):
+//   W = ½ Σ_x (G0 × u) δ h³ = ½ Σ_x u × (G0 δ) h³,
+// so no curl field is stored. Per-invocation partial sums are combined by a
+// fixed tree in workgroup memory: deterministic, no atomics.
+
+struct Params {
+    n: u32,
+    support: u32,
+    points: u32,
+    _pad0: u32,
+    h: f32,
+    inv_c: f32,
+    h_over_c: f32,
+    h3: f32,
+}
+
+struct Point {
+    first: vec4<u32>,
+    frac: vec4<f32>,
+    force: vec4<f32>,
+    torque: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> pts: array<Point>;
+@group(0) @binding(2) var<storage, read> u0: array<f32>;
+@group(0) @binding(3) var<storage, read> u1: array<f32>;
+@group(0) @binding(4) var<storage, read> u2: array<f32>;
+@group(0) @binding(5) var<storage, read_write> out: array<vec4<f32>>; // U_k at 2k, W_k at 2k+1
+
+const MAX_GROWN: u32 = 34u;
+const WG: u32 = 64u;
+
+var<workgroup> a: array<array<f32, MAX_GROWN>, 3>;
+var<workgroup> b: array<array<f32, MAX_GROWN>, 3>;
+var<workgroup> su: array<vec3<f32>, WG>;
+var<workgroup> sw: array<vec3<f32>, WG>;
+
+fn phi(r: f32) -> f32 {
+    let x = abs(r);
+    if x <= 1.0 {
+        return (3.0 - 2.0 * x + sqrt(max(1.0 + 4.0 * x - 4.0 * x * x, 0.0))) * 0.125;
+    }
+    if x < 2.0 {
+        return (5.0 - 2.0 * x - sqrt(max(-7.0 + 12.0 * x - 4.0 * x * x, 0.0))) * 0.125;
+    }
+    return 0.0;
+}
+
+fn weight(t: i32, t0: f32) -> f32 {
+    if t < 1 || t > i32(p.support) {
+        return 0.0;
+    }
+    return phi((f32(t - 1) - t0) * p.h_over_c) * p.inv_c;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
+        @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = wid.x + wid.y * nwg.x;
+    let live = k < p.points;
+    let pt = pts[min(k, p.points - 1u)];
+    let grown = p.support + 2u;
+    let inv_2h = 0.5 / p.h;
+    for (var q = lid; q < 3u * grown; q += WG) {
+        let d = q / grown;
+        let t = i32(q % grown);
+        let t0 = pt.frac[d];
+        a[d][t] = weight(t, t0);
+        b[d][t] = (weight(t + 1, t0) - weight(t - 1, t0)) * inv_2h;
+    }
+    workgroupBarrier();
+    let n = p.n;
+    var acc_u = vec3<f32>(0.0);
+    var acc_w = vec3<f32>(0.0);
+    let count = grown * grown * grown;
+    for (var q = lid; q < count; q += WG) {
+        let tx = q % grown;
+        let ty = (q / grown) % grown;
+        let tz = q / (grown * grown);
+        let ax = a[0][tx];
+        let ay = a[1][ty];
+        let az = a[2][tz];
+        let ix = (pt.first.x + n + tx - 1u) % n;
+        let iy = (pt.first.y + n + ty - 1u) % n;
+        let iz = (pt.first.z + n + tz - 1u) % n;
+        let idx = ix + n * (iy + n * iz);
+        let u = vec3<f32>(u0[idx], u1[idx], u2[idx]);
+        acc_u += u * (ax * ay * az);
+        let g = vec3<f32>(b[0][tx] * ay * az, ax * b[1][ty] * az, ax * ay * b[2][tz]);
+        acc_w += cross(u, g);
+    }
+    su[lid] = acc_u;
+    sw[lid] = acc_w;
+    workgroupBarrier();
+    for (var stride = WG / 2u; stride > 0u; stride /= 2u) {
+        if lid < stride {
+            su[lid] += su[lid + stride];
+            sw[lid] += sw[lid + stride];
+        }
+        workgroupBarrier();
+    }
+    if lid == 0u && live {
+        out[2u * k] = vec4<f32>(su[0] * p.h3, 0.0);
+        out[2u * k + 1u] = vec4<f32>(sw[0] * (0.5 * p.h3), 0.0);
+    }
+}

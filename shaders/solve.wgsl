@@ -1,0 +1,51 @@
+// The spectral solve of (57)-(58), DESIGN.md §1, one invocation per mode of
+// the half spectrum (m_x in 0..=N/2, x-fastest: m_x + (N/2+1)(m_y + N m_z)):
+//   û' = r̂ / (ρ/Δt + μλ),  û = û' - g (g·û') / |g|²  where |g|² > 0,
+// and û = û' at the 8 modes with every m_α ∈ {0, N/2}, where g = 0 exactly.
+// The 1/N³ of the unnormalised inverse FFT is folded into the factor.
+// g and λ per axis come from f64 tables on the host.
+
+struct Params {
+    n: u32,
+    nh: u32, // N/2 + 1
+    _pad0: u32,
+    _pad1: u32,
+    rho_over_dt: f32,
+    mu: f32,
+    inv_n3: f32,
+    _pad2: f32,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> g: array<f32>;   // g(m) = sin(2πm/N)/h, 0 where 2m ∈ {0, N}
+@group(0) @binding(2) var<storage, read> lam: array<f32>; // (4/h²) sin²(πm/N)
+@group(0) @binding(3) var<storage, read_write> s0: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read_write> s1: array<vec2<f32>>;
+@group(0) @binding(5) var<storage, read_write> s2: array<vec2<f32>>;
+
+@compute @workgroup_size(256)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
+        @builtin(num_workgroups) nwg: vec3<u32>) {
+    let n = p.n;
+    let nh = p.nh;
+    let idx = (wid.x + wid.y * nwg.x) * 256u + lid;
+    if idx >= nh * n * n {
+        return;
+    }
+    let mx = idx % nh;
+    let my = (idx / nh) % n;
+    let mz = idx / (nh * n);
+    let gv = vec3<f32>(g[mx], g[my], g[mz]);
+    let factor = p.inv_n3 / (p.rho_over_dt + p.mu * (lam[mx] + lam[my] + lam[mz]));
+    // Real and imaginary parts as two real 3-vectors.
+    var re = vec3<f32>(s0[idx].x, s1[idx].x, s2[idx].x) * factor;
+    var im = vec3<f32>(s0[idx].y, s1[idx].y, s2[idx].y) * factor;
+    let g2 = dot(gv, gv);
+    if g2 > 0.0 {
+        re -= gv * (dot(gv, re) / g2);
+        im -= gv * (dot(gv, im) / g2);
+    }
+    s0[idx] = vec2<f32>(re.x, im.x);
+    s1[idx] = vec2<f32>(re.y, im.y);
+    s2[idx] = vec2<f32>(re.z, im.z);
+}

@@ -1,0 +1,110 @@
+// Spreading (53) of the rod's force and torque onto the grid.
+//
+// One workgroup per rod point. A point adds Δs [F δ + ½ (G0 δ) × N] to every
+// node of its δ support grown by one node per side (the curl of (53) moved
+// onto the weights, so no torque field is stored). Float atomics do not
+// exist in core WGSL and would not be deterministic anyway: contributions
+// are rounded to fixed point (value · scale) and added with i32 atomics,
+// which commute exactly. The host picks `scale` from a rigorous bound on
+// any partial sum, so no sum can overflow.
+
+struct Params {
+    n: u32,          // grid points per direction
+    support: u32,    // δ support S = 4c/h nodes per direction
+    points: u32,
+    _pad0: u32,
+    h: f32,
+    inv_c: f32,      // 1/c
+    h_over_c: f32,
+    ds: f32,         // Δs
+    scale: f32,      // fixed-point units per unit of f_b
+    inv_scale: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+// Per point: first node of the δ support (wrapped into 0..N), the offset
+// t0 = X/h - first in grid units (computed in f64 on the host, so weights
+// do not lose precision far from the origin), and the loads -f, -n.
+struct Point {
+    first: vec4<u32>,
+    frac: vec4<f32>,
+    force: vec4<f32>,
+    torque: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> pts: array<Point>;
+@group(0) @binding(2) var<storage, read_write> fb: array<atomic<i32>>; // 3 N³, component-major
+
+const MAX_GROWN: u32 = 34u; // MAX_SUPPORT + 2
+const WG: u32 = 64u;
+
+var<workgroup> a: array<array<f32, MAX_GROWN>, 3>; // δ weights per axis (0 on the padding nodes)
+var<workgroup> b: array<array<f32, MAX_GROWN>, 3>; // their central difference G0
+
+fn phi(r: f32) -> f32 {
+    let x = abs(r);
+    if x <= 1.0 {
+        return (3.0 - 2.0 * x + sqrt(max(1.0 + 4.0 * x - 4.0 * x * x, 0.0))) * 0.125;
+    }
+    if x < 2.0 {
+        return (5.0 - 2.0 * x - sqrt(max(-7.0 + 12.0 * x - 4.0 * x * x, 0.0))) * 0.125;
+    }
+    return 0.0;
+}
+
+// δ weight of grown-support node t (node first - 1 + t) along one axis.
+fn weight(t: i32, t0: f32) -> f32 {
+    if t < 1 || t > i32(p.support) {
+        return 0.0;
+    }
+    return phi((f32(t - 1) - t0) * p.h_over_c) * p.inv_c;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
+        @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = wid.x + wid.y * nwg.x;
+    // Uniform control flow: every invocation of the group shares k.
+    let live = k < p.points;
+    let kk = min(k, p.points - 1u);
+    let pt = pts[kk];
+    let grown = p.support + 2u;
+    let inv_2h = 0.5 / p.h;
+    for (var q = lid; q < 3u * grown; q += WG) {
+        let d = q / grown;
+        let t = i32(q % grown);
+        let t0 = pt.frac[d];
+        a[d][t] = weight(t, t0);
+        b[d][t] = (weight(t + 1, t0) - weight(t - 1, t0)) * inv_2h;
+    }
+    workgroupBarrier();
+    if !live {
+        return;
+    }
+    let n = p.n;
+    let n3 = n * n * n;
+    let f = pt.force.xyz * p.ds;
+    let tq = pt.torque.xyz * (0.5 * p.ds);
+    let count = grown * grown * grown;
+    for (var q = lid; q < count; q += WG) {
+        let tx = q % grown;
+        let ty = (q / grown) % grown;
+        let tz = q / (grown * grown);
+        let ax = a[0][tx];
+        let ay = a[1][ty];
+        let az = a[2][tz];
+        let g = vec3<f32>(b[0][tx] * ay * az, ax * b[1][ty] * az, ax * ay * b[2][tz]);
+        let v = f * (ax * ay * az) + cross(g, tq);
+        // Wrapped node index: first - 1 + t, mod N (first is already in 0..N).
+        let ix = (pt.first.x + n + tx - 1u) % n;
+        let iy = (pt.first.y + n + ty - 1u) % n;
+        let iz = (pt.first.z + n + tz - 1u) % n;
+        let idx = ix + n * (iy + n * iz);
+        let fixed = vec3<i32>(round(v * p.scale));
+        if fixed.x != 0 { atomicAdd(&fb[idx], fixed.x); }
+        if fixed.y != 0 { atomicAdd(&fb[n3 + idx], fixed.y); }
+        if fixed.z != 0 { atomicAdd(&fb[2u * n3 + idx], fixed.z); }
+    }
+}

@@ -1,0 +1,40 @@
+//! GPU FFTs behind one small trait, so the step encoder does not know which
+//! implementation runs (`--fft auto|stockham|vkfft`).
+//!
+//! Layouts (shared with the CPU oracle's real-space layout):
+//! - real fields: N³ f32, x-fastest, `i + N (j + N k)`;
+//! - half spectra: (N/2 + 1) N² complex f32 (`vec2<f32>`), m_x fastest,
+//!   `m_x + (N/2 + 1) (m_y + N m_z)`, m_x in 0..=N/2.
+
+use super::context::GpuContext;
+
+/// The buffers one FFT plan is bound to: three components each.
+pub struct FftBuffers<'a> {
+    /// Forward input (N³ f32 each); may be overwritten by the forward pass.
+    pub real_in: [&'a wgpu::Buffer; 3],
+    /// Half spectra ((N/2+1) N² vec2<f32> each): forward output, inverse input
+    /// (which the inverse may overwrite).
+    pub spectrum: [&'a wgpu::Buffer; 3],
+    /// Inverse output (N³ f32 each).
+    pub real_out: [&'a wgpu::Buffer; 3],
+}
+
+/// Timestamp query indices for the first and last pass of a transform.
+#[derive(Clone, Copy)]
+pub struct Stamps<'a> {
+    pub set: &'a wgpu::QuerySet,
+    pub begin: u32,
+    pub end: u32,
+}
+
+pub trait GpuFft {
+    fn name(&self) -> &'static str;
+    /// Record the three forward real-to-complex 3D transforms (unnormalised).
+    fn encode_forward(&self, encoder: &mut wgpu::CommandEncoder, stamps: Option<Stamps<'_>>);
+    /// Record the three inverse complex-to-real transforms, unnormalised:
+    /// inverse(forward(x)) = N³ x.
+    fn encode_inverse(&self, encoder: &mut wgpu::CommandEncoder, stamps: Option<Stamps<'_>>);
+}
+
+#[allow(dead_code)]
+fn _object_safe(_: &dyn GpuFft, _: &GpuContext) {}

@@ -1,0 +1,8 @@
+//! The GPU backend: wgpu compute kernels for spreading, the right-hand side,
+//! the FFT solve and interpolation, behind the same `FluidBackend` trait as
+//! the CPU oracle. Fields are f32 on the device, in the CPU's layout.
+
+pub mod context;
+pub mod fft;
+
+pub use context::{AdapterSummary, GpuContext};

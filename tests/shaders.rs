@@ -1,0 +1,52 @@
+//! Every WGSL kernel parses and validates with naga; needs no adapter, so a
+//! broken shader fails here before any GPU test runs.
+
+use std::path::Path;
+
+#[test]
+fn every_wgsl_file_validates() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut checked = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("wgsl") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).unwrap();
+        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {
+            panic!(
+                "{} does not parse:\n{}",
+                path.display(),
+                e.emit_to_string(&src)
+            )
+        });
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{} does not validate:\n{}",
+                path.display(),
+                e.emit_to_string(&src)
+            )
+        });
+        assert!(
+            module
+                .entry_points
+                .iter()
+                .any(|ep| ep.name == "main" && ep.stage == naga::ShaderStage::Compute),
+            "{} has no compute entry point `main`",
+            path.display()
+        );
+        checked.push(path.file_name().unwrap().to_string_lossy().into_owned());
+    }
+    checked.sort();
+    for k in ["interpolate.wgsl", "rhs.wgsl", "solve.wgsl", "spread.wgsl"] {
+        assert!(
+            checked.iter().any(|c| c == k),
+            "{k} missing from {checked:?}"
+        );
+    }
+}
