@@ -9,8 +9,8 @@
 struct Params {
     n: u32,
     support: u32,
-    points: u32,
     _pad0: u32,
+    _pad1: u32,
     h: f32,
     inv_c: f32,
     h_over_c: f32,
@@ -24,8 +24,16 @@ struct Point {
     torque: vec4<f32>,
 }
 
+struct Rod {
+    scale: f32,
+    inv_scale: f32,
+    points: u32,
+    _pad: u32,
+    pts: array<Point>,
+}
+
 @group(0) @binding(0) var<uniform> p: Params;
-@group(0) @binding(1) var<storage, read> pts: array<Point>;
+@group(0) @binding(1) var<storage, read> rod: Rod;
 @group(0) @binding(2) var<storage, read> u0: array<f32>;
 @group(0) @binding(3) var<storage, read> u1: array<f32>;
 @group(0) @binding(4) var<storage, read> u2: array<f32>;
@@ -61,8 +69,8 @@ fn weight(t: i32, t0: f32) -> f32 {
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = wid.x + wid.y * nwg.x;
-    let live = k < p.points;
-    let pt = pts[min(k, p.points - 1u)];
+    let live = k < rod.points;
+    let pt = rod.pts[min(k, rod.points - 1u)];
     let grown = p.support + 2u;
     let inv_2h = 0.5 / p.h;
     for (var q = lid; q < 3u * grown; q += WG) {

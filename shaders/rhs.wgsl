@@ -13,10 +13,19 @@ struct Params {
     rho_over_dt: f32,
     rho: f32,
     inv_h: f32,
+    _pad3: f32,
+}
+
+// The per-step rod header written by the host; only its scale is read here.
+struct RodHeader {
+    scale: f32,
     inv_scale: f32, // 1 / fixed-point scale of f_b
+    points: u32,
+    _pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(7) var<storage, read> rod: RodHeader;
 @group(0) @binding(1) var<storage, read> u0: array<f32>;
 @group(0) @binding(2) var<storage, read> u1: array<f32>;
 @group(0) @binding(3) var<storage, read> u2: array<f32>;
@@ -63,7 +72,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     var adv = upwind(c.x, c, vel(xm), vel(xp), p.inv_h);
     adv += upwind(c.y, c, vel(ym), vel(yp), p.inv_h);
     adv += upwind(c.z, c, vel(zm), vel(zp), p.inv_h);
-    let fb = vec3<f32>(f32(f0[idx]), f32(f1[idx]), f32(f2[idx])) * p.inv_scale;
+    let fb = vec3<f32>(f32(f0[idx]), f32(f1[idx]), f32(f2[idx])) * rod.inv_scale;
     let r = p.rho_over_dt * c - p.rho * adv + fb;
     f0[idx] = bitcast<i32>(r.x);
     f1[idx] = bitcast<i32>(r.y);

@@ -8,24 +8,22 @@
 // which commute exactly. The host picks `scale` from a rigorous bound on
 // any partial sum, so no sum can overflow.
 
+// Fixed for the run.
 struct Params {
     n: u32,          // grid points per direction
     support: u32,    // δ support S = 4c/h nodes per direction
-    points: u32,
     _pad0: u32,
+    _pad1: u32,
     h: f32,
     inv_c: f32,      // 1/c
     h_over_c: f32,
-    ds: f32,         // Δs
-    scale: f32,      // fixed-point units per unit of f_b
-    inv_scale: f32,
-    _pad1: f32,
-    _pad2: f32,
+    _unused: f32,
 }
 
 // Per point: first node of the δ support (wrapped into 0..N), the offset
 // t0 = X/h - first in grid units (computed in f64 on the host, so weights
-// do not lose precision far from the origin), and the loads -f, -n.
+// do not lose precision far from the origin), the loads -f (with Δs in w)
+// and -n.
 struct Point {
     first: vec4<u32>,
     frac: vec4<f32>,
@@ -33,9 +31,20 @@ struct Point {
     torque: vec4<f32>,
 }
 
+// Uploaded every step, in one write: the fixed-point scale and the points.
+struct Rod {
+    scale: f32,      // fixed-point units per unit of f_b
+    inv_scale: f32,
+    points: u32,
+    _pad: u32,
+    pts: array<Point>,
+}
+
 @group(0) @binding(0) var<uniform> p: Params;
-@group(0) @binding(1) var<storage, read> pts: array<Point>;
-@group(0) @binding(2) var<storage, read_write> fb: array<atomic<i32>>; // 3 N³, component-major
+@group(0) @binding(1) var<storage, read> rod: Rod;
+@group(0) @binding(2) var<storage, read_write> fb0: array<atomic<i32>>;
+@group(0) @binding(3) var<storage, read_write> fb1: array<atomic<i32>>;
+@group(0) @binding(4) var<storage, read_write> fb2: array<atomic<i32>>;
 
 const MAX_GROWN: u32 = 34u; // MAX_SUPPORT + 2
 const WG: u32 = 64u;
@@ -67,9 +76,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = wid.x + wid.y * nwg.x;
     // Uniform control flow: every invocation of the group shares k.
-    let live = k < p.points;
-    let kk = min(k, p.points - 1u);
-    let pt = pts[kk];
+    let live = k < rod.points;
+    let pt = rod.pts[min(k, rod.points - 1u)];
     let grown = p.support + 2u;
     let inv_2h = 0.5 / p.h;
     for (var q = lid; q < 3u * grown; q += WG) {
@@ -84,9 +92,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         return;
     }
     let n = p.n;
-    let n3 = n * n * n;
-    let f = pt.force.xyz * p.ds;
-    let tq = pt.torque.xyz * (0.5 * p.ds);
+    let ds = pt.force.w; // Δs of the point's rod
+    let f = pt.force.xyz * ds;
+    let tq = pt.torque.xyz * (0.5 * ds);
     let count = grown * grown * grown;
     for (var q = lid; q < count; q += WG) {
         let tx = q % grown;
@@ -102,9 +110,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         let iy = (pt.first.y + n + ty - 1u) % n;
         let iz = (pt.first.z + n + tz - 1u) % n;
         let idx = ix + n * (iy + n * iz);
-        let fixed = vec3<i32>(round(v * p.scale));
-        if fixed.x != 0 { atomicAdd(&fb[idx], fixed.x); }
-        if fixed.y != 0 { atomicAdd(&fb[n3 + idx], fixed.y); }
-        if fixed.z != 0 { atomicAdd(&fb[2u * n3 + idx], fixed.z); }
+        let fixed = vec3<i32>(round(v * rod.scale));
+        if fixed.x != 0 { atomicAdd(&fb0[idx], fixed.x); }
+        if fixed.y != 0 { atomicAdd(&fb1[idx], fixed.y); }
+        if fixed.z != 0 { atomicAdd(&fb2[idx], fixed.z); }
     }
 }

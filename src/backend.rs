@@ -50,6 +50,21 @@ pub trait FluidBackend {
     /// Kinetic energy and max speed of the current velocity field. Only
     /// called on diagnostic steps, so it may cost a pass over the grid.
     fn summary(&self) -> FluidSummary;
+
+    /// Start timing each phase of a step (for `ibrod bench`); Err where the
+    /// backend or adapter cannot.
+    fn enable_profiling(&mut self) -> anyhow::Result<()> {
+        anyhow::bail!("this backend has no per-phase timers")
+    }
+
+    /// (phase, ms) of the last step, when profiling.
+    fn phase_times(&self) -> Vec<(String, f64)> {
+        Vec::new()
+    }
+
+    /// Bytes of grid memory one step must read and write, each field once per
+    /// pass (DESIGN.md §4): the floor that bandwidth sets on a step.
+    fn bytes_per_step(&self) -> u64;
 }
 
 /// Which backend a run asks for.
@@ -64,10 +79,30 @@ pub enum BackendKind {
     Gpu,
 }
 
-/// Build the backend a validated scene runs on.
+/// GPU choices that come from the command line.
+#[derive(Clone, Debug)]
+pub struct GpuOptions {
+    /// Substring of the adapter name (`--adapter`, else `IBROD_ADAPTER`).
+    pub adapter: Option<String>,
+    pub fft: crate::gpu::fluid::FftKind,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        GpuOptions {
+            adapter: None,
+            fft: crate::gpu::fluid::FftKind::Auto,
+        }
+    }
+}
+
+/// Build the backend a validated scene runs on. `auto` takes a hardware GPU
+/// when there is one and the CPU otherwise; `gpu` also accepts a software
+/// adapter (lavapipe), which is how the tests run the GPU code without one.
 pub fn create(
     kind: BackendKind,
     scene: &crate::scene::Scene,
+    gpu: &GpuOptions,
 ) -> anyhow::Result<Box<dyn FluidBackend>> {
     let params = crate::fluid::FluidParams {
         grid: scene.grid(),
@@ -75,11 +110,23 @@ pub fn create(
         viscosity: scene.fluid.viscosity,
         dt: scene.time.dt,
     };
+    let name = crate::gpu::context::requested_name(gpu.adapter.as_deref());
+    let open_gpu = || -> anyhow::Result<Box<dyn FluidBackend>> {
+        let ctx = crate::gpu::GpuContext::open(name.as_deref())?;
+        Ok(Box::new(crate::gpu::fluid::GpuFluid::new(
+            ctx, params, gpu.fft,
+        )?))
+    };
     match kind {
-        // No GPU backend is compiled into this version, so auto is the CPU.
-        BackendKind::Auto | BackendKind::Cpu => Ok(Box::new(crate::fluid::CpuFluid::new(params))),
-        BackendKind::Gpu => anyhow::bail!(
-            "--backend gpu: this build of ibrod has no GPU backend yet; use --backend cpu (or auto)"
-        ),
+        BackendKind::Cpu => Ok(Box::new(crate::fluid::CpuFluid::new(params))),
+        BackendKind::Gpu => open_gpu(),
+        BackendKind::Auto => {
+            // An explicitly named adapter means the user wants the GPU.
+            if name.is_some() || crate::gpu::context::hardware_available() {
+                open_gpu()
+            } else {
+                Ok(Box::new(crate::fluid::CpuFluid::new(params)))
+            }
+        }
     }
 }

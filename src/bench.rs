@@ -2,7 +2,7 @@
 //! grid sizes, printed as a table (and JSON), next to the time of the six
 //! 3D real FFTs a step needs — the floor a step cannot go below.
 
-use crate::backend::{BackendKind, create};
+use crate::backend::{BackendKind, GpuOptions, create};
 use crate::scene::{BUILTIN, Scene};
 use crate::sim::Simulation;
 use anyhow::{Context, Result};
@@ -19,10 +19,17 @@ pub struct BenchRow {
     pub median_ms_per_step: f64,
     pub min_ms_per_step: f64,
     pub steps_per_second: f64,
-    /// Median time of the six 3D real FFTs of one step on the same machine.
-    pub six_ffts_ms: f64,
-    /// median step / six FFTs.
-    pub step_over_ffts: f64,
+    /// Host time of the rod loads (40)-(52) alone, part of every step.
+    pub rod_loads_ms: f64,
+    /// Median time of the six 3D real FFTs of one step with the CPU
+    /// backend's plans on this machine (the CPU step's floor).
+    pub cpu_six_ffts_ms: f64,
+    /// Bytes a step must move through grid memory (DESIGN.md §4).
+    pub bytes_per_step: u64,
+    /// bytes_per_step / median step time.
+    pub effective_gb_per_s: f64,
+    /// Device time per phase of the median-ranked step (GPU with timestamps).
+    pub phases_ms: Vec<(String, f64)>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -66,6 +73,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 pub fn run(
     kind: BackendKind,
+    gpu: &GpuOptions,
     cells: &[usize],
     points: &[usize],
     steps: usize,
@@ -83,30 +91,45 @@ pub fn run(
     }
     let machine = machine_description();
     println!("ibrod bench on {machine}");
-    println!(
-        "{:>6} {:>7} {:>28} {:>12} {:>12} {:>10} {:>12} {:>10}",
-        "cells", "points", "backend", "ms/step", "min ms", "steps/s", "6 FFTs ms", "step/FFTs"
-    );
     let mut rows = Vec::new();
     for (i, &n) in cells.iter().enumerate() {
         let np = points.get(i).copied().unwrap_or((100 * n / 32).max(8));
         let scene = scene_for(n, np)?;
-        let backend = create(kind, &scene)?;
+        let mut backend = create(kind, &scene, gpu)?;
         let name = backend.describe();
+        let profiled = backend.enable_profiling().is_ok();
+        let bytes = backend.bytes_per_step();
         let mut sim = Simulation::new(&scene, backend);
         for _ in 0..3 {
             sim.step().context("warm-up step")?;
         }
         let mut times = Vec::with_capacity(steps);
+        let mut phases: Vec<Vec<(String, f64)>> = Vec::with_capacity(steps);
         for _ in 0..steps {
             let t = Instant::now();
             sim.step().context("timed step")?;
             times.push(t.elapsed().as_secs_f64() * 1e3);
+            if profiled {
+                phases.push(sim.backend.phase_times());
+            }
         }
         let min = times.iter().copied().fold(f64::INFINITY, f64::min);
-        let med = median(&mut times);
+        let mut sorted = times.clone();
+        let med = median(&mut sorted);
+        // The phases of the step whose time is the median.
+        let mid = times
+            .iter()
+            .position(|&t| t == sorted[sorted.len() / 2])
+            .unwrap_or(0);
+        let phases_ms = phases.get(mid).cloned().unwrap_or_default();
+        let mut loads = sim.rod.loads();
+        let t = Instant::now();
+        for _ in 0..steps {
+            sim.rod.loads_into(&mut loads);
+        }
+        let rod_loads_ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
         let ffts = crate::fluid::spectral::time_six_ffts_ms(scene.grid(), steps.clamp(3, 20));
-        let row = BenchRow {
+        rows.push(BenchRow {
             cells: n,
             points: np,
             backend: name,
@@ -114,21 +137,59 @@ pub fn run(
             median_ms_per_step: med,
             min_ms_per_step: min,
             steps_per_second: 1e3 / med,
-            six_ffts_ms: ffts,
-            step_over_ffts: med / ffts,
-        };
+            rod_loads_ms,
+            cpu_six_ffts_ms: ffts,
+            bytes_per_step: bytes,
+            effective_gb_per_s: bytes as f64 / (med * 1e-3) / 1e9,
+            phases_ms,
+        });
+    }
+    let mut backends: Vec<&str> = rows.iter().map(|r| r.backend.as_str()).collect();
+    backends.dedup();
+    for b in backends {
+        println!("backend: {b}");
+    }
+    println!(
+        "{:>6} {:>7} {:>10} {:>10} {:>9} {:>10} {:>12} {:>10} {:>9}",
+        "cells",
+        "points",
+        "ms/step",
+        "min ms",
+        "steps/s",
+        "loads ms",
+        "CPU 6FFT ms",
+        "MB/step",
+        "GB/s"
+    );
+    for r in &rows {
         println!(
-            "{:>6} {:>7} {:>28} {:>12.3} {:>12.3} {:>10.1} {:>12.3} {:>10.2}",
-            row.cells,
-            row.points,
-            row.backend,
-            row.median_ms_per_step,
-            row.min_ms_per_step,
-            row.steps_per_second,
-            row.six_ffts_ms,
-            row.step_over_ffts
+            "{:>6} {:>7} {:>10.3} {:>10.3} {:>9.1} {:>10.3} {:>12.3} {:>10.1} {:>9.2}",
+            r.cells,
+            r.points,
+            r.median_ms_per_step,
+            r.min_ms_per_step,
+            r.steps_per_second,
+            r.rod_loads_ms,
+            r.cpu_six_ffts_ms,
+            r.bytes_per_step as f64 / 1e6,
+            r.effective_gb_per_s
         );
-        rows.push(row);
+    }
+    if rows.iter().any(|r| !r.phases_ms.is_empty()) {
+        println!("device time per phase (ms, timestamp queries):");
+        for r in rows.iter().filter(|r| !r.phases_ms.is_empty()) {
+            let parts: Vec<String> = r
+                .phases_ms
+                .iter()
+                .map(|(k, v)| format!("{k} {v:.3}"))
+                .collect();
+            let total: f64 = r.phases_ms.iter().map(|(_, v)| v).sum();
+            println!(
+                "  {:>4}³: {}  (sum {total:.3}; rest of the step is upload, read-back and host)",
+                r.cells,
+                parts.join(", ")
+            );
+        }
     }
     if let Some(path) = json {
         let report = BenchReport {

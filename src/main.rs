@@ -2,7 +2,8 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use ibrod::backend::BackendKind;
+use ibrod::backend::{BackendKind, GpuOptions};
+use ibrod::gpu::fluid::FftKind;
 use ibrod::output::{RunDir, slug};
 use ibrod::scene::{BUILTIN, Scene, steps_for};
 use ibrod::sim::{Progress, RunInfo, Simulation};
@@ -33,9 +34,11 @@ enum Command {
         /// Output directory (default: ./runs/<scene>-<start time>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Fluid backend.
+        /// Fluid backend: auto takes a hardware GPU if present, else the CPU.
         #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
         backend: BackendKind,
+        #[command(flatten)]
+        gpu: GpuArgs,
         /// Stop at this simulated time (s) instead of the scene's time.end.
         #[arg(long, conflicts_with = "steps")]
         end: Option<f64>,
@@ -54,6 +57,8 @@ enum Command {
     Bench {
         #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
         backend: BackendKind,
+        #[command(flatten)]
+        gpu: GpuArgs,
         /// Grid sizes N (N³ cells), comma separated.
         #[arg(long, value_delimiter = ',', default_value = "32,64")]
         cells: Vec<usize>,
@@ -69,6 +74,25 @@ enum Command {
     },
 }
 
+#[derive(clap::Args, Clone)]
+struct GpuArgs {
+    /// Use the adapter whose name contains this (case-insensitive); also IBROD_ADAPTER.
+    #[arg(long)]
+    adapter: Option<String>,
+    /// GPU FFT implementation.
+    #[arg(long, value_enum, default_value_t = FftKind::Auto)]
+    fft: FftKind,
+}
+
+impl GpuArgs {
+    fn options(&self) -> GpuOptions {
+        GpuOptions {
+            adapter: self.adapter.clone(),
+            fft: self.fft,
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -76,10 +100,11 @@ fn main() -> ExitCode {
             scene,
             out,
             backend,
+            gpu,
             end,
             steps,
             force,
-        } => run(&scene, out, backend, end, steps, force),
+        } => run(&scene, out, backend, &gpu.options(), end, steps, force),
         Command::Scenes => {
             scenes();
             Ok(())
@@ -90,11 +115,19 @@ fn main() -> ExitCode {
         }
         Command::Bench {
             backend,
+            gpu,
             cells,
             points,
             steps,
             json,
-        } => ibrod::bench::run(backend, &cells, &points, steps, json.as_deref()),
+        } => ibrod::bench::run(
+            backend,
+            &gpu.options(),
+            &cells,
+            &points,
+            steps,
+            json.as_deref(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -124,15 +157,38 @@ fn info() {
         "  cpu   f64, rustfft/realfft, {} rayon threads (set RAYON_NUM_THREADS to change)",
         rayon::current_num_threads()
     );
+    let adapters = ibrod::gpu::context::list_adapters();
+    if adapters.is_empty() {
+        println!(
+            "  gpu   unavailable: {}",
+            ibrod::gpu::context::NO_ADAPTER_HELP
+        );
+        return;
+    }
     println!(
-        "  gpu   not in this build yet (wgpu kernels come with the GPU backend); --backend auto uses cpu"
+        "  gpu   f32, wgpu; adapters (best first; --adapter NAME or IBROD_ADAPTER picks one):"
     );
+    for a in adapters {
+        println!("        {}", a.line());
+        println!(
+            "          max buffer {} MiB, max storage binding {} MiB, {} storage buffers/stage, \
+             {} workgroups/dim, {} invocations/group, {} B workgroup memory, timestamps {}",
+            a.max_buffer_size >> 20,
+            a.max_storage_buffer_binding_size >> 20,
+            a.max_storage_buffers_per_shader_stage,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup,
+            a.max_compute_workgroup_storage_size,
+            if a.timestamp_queries { "yes" } else { "no" }
+        );
+    }
 }
 
 fn run(
     scene_arg: &str,
     out: Option<PathBuf>,
     backend: BackendKind,
+    gpu: &GpuOptions,
     end: Option<f64>,
     steps: Option<u64>,
     force: bool,
@@ -158,7 +214,7 @@ fn run(
     for w in scene.warnings() {
         eprintln!("warning: {w}");
     }
-    let fluid = ibrod::backend::create(backend, &scene)?;
+    let fluid = ibrod::backend::create(backend, &scene, gpu)?;
     let backend_name = fluid.describe();
     let mut dir = RunDir::create(&out, force)?;
     let mut sim = Simulation::new(&scene, fluid);

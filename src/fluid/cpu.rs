@@ -97,6 +97,16 @@ impl FluidBackend for CpuFluid {
         Ok(())
     }
 
+    fn bytes_per_step(&self) -> u64 {
+        let n = self.params.grid.n as u64;
+        let n3 = n * n * n;
+        let spec = (n / 2 + 1) * n * n * 16;
+        // rhs: read u and f_b, write r (f64); 3 forward and 3 inverse real
+        // FFTs, each reading and writing its field and half spectrum once per
+        // axis pass; the solve reads and writes the spectra once.
+        3 * (3 * 8 * n3) + 3 * 2 * (8 * n3 + 3 * spec) + 3 * 2 * spec
+    }
+
     fn summary(&self) -> FluidSummary {
         let n = self.params.grid.n;
         let plane = n * n;

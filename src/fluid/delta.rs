@@ -96,15 +96,20 @@ impl DeltaKernel {
         self.ratio >= 1.0
     }
 
+    /// First node (unwrapped) of the support about `x`: nodes with
+    /// |j - x/h| < 2 c/h start at floor(x/h - 2c/h) + 1 and there are exactly
+    /// 4 c/h of them (one may sit at distance exactly 2c, where φ = 0, which
+    /// is harmless). Shared with the GPU path so both pick the same nodes.
+    #[inline]
+    pub fn first_node(&self, x: f64) -> i64 {
+        (x / self.h - 2.0 * self.ratio).floor() as i64 + 1
+    }
+
     /// The 1-D stencil about coordinate `x` (physical, any sign). For
     /// precision, callers pass coordinates already wrapped into [0, L).
     #[inline]
     pub fn stencil(&self, x: f64) -> Stencil1 {
-        let t = x / self.h;
-        // Nodes with |j - t| < 2 c/h: the first is floor(t - 2c/h) + 1 and
-        // there are exactly 4 c/h of them (one may sit at distance exactly
-        // 2c, where φ = 0, which is harmless).
-        let first = (t - 2.0 * self.ratio).floor() as i64 + 1;
+        let first = self.first_node(x);
         let mut w = [0.0; MAX_SUPPORT];
         let inv_c = 1.0 / self.c;
         for (m, wm) in w.iter_mut().enumerate().take(self.support) {

@@ -4,5 +4,7 @@
 
 pub mod context;
 pub mod fft;
+pub mod fluid;
+pub mod kernels;
 
 pub use context::{AdapterSummary, GpuContext};

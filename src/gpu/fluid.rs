@@ -1,0 +1,659 @@
+//! The GPU fluid backend: one step is one upload (the rod points), one
+//! submission of named passes, and one read-back (U and W).
+//!
+//!   clear f_b ▸ spread ▸ rhs ▸ FFT ▸ solve ▸ iFFT ▸ interpolate ▸ copy U,W
+
+use super::context::GpuContext;
+use super::fft::{FftBuffers, GpuFft, Stamps};
+use super::kernels::{self, GpuPoint, GridBuffers, Kernel, RodHeader};
+use crate::backend::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
+use crate::fluid::delta::DeltaKernel;
+use crate::fluid::{FluidParams, VectorField};
+use anyhow::{Context, Result, bail, ensure};
+use glam::DVec3;
+
+/// Which GPU FFT to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FftKind {
+    /// The fastest that works on this adapter.
+    Auto,
+    /// The project's own WGSL Stockham FFT.
+    Stockham,
+    /// VkFFT's generated kernels (vkfft-rs).
+    Vkfft,
+}
+
+/// Names of the timed phases of a step, in order.
+pub const PHASES: [&str; 6] = ["spread", "rhs", "fft", "solve", "ifft", "interpolate"];
+
+/// Per-phase device times of the last profiled step, ms.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct PhaseTimes {
+    pub ms: Vec<(String, f64)>,
+}
+
+struct Profiler {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    period_ns: f64,
+}
+
+/// Kernels that depend on the rod layout (number of points, δ width).
+struct RodKernels {
+    spread: Kernel,
+    interpolate: Kernel,
+    points: usize,
+    c: f64,
+}
+
+pub struct GpuFluid {
+    pub ctx: GpuContext,
+    pub params: FluidParams,
+    bufs: GridBuffers,
+    rhs: Kernel,
+    solve: kernels::Solve,
+    reduce: kernels::Reduce,
+    fft: Box<dyn GpuFft>,
+    rod: Option<RodKernels>,
+    /// MAP_READ copies of `out` and the reduction partials.
+    readback: wgpu::Buffer,
+    summary_read: wgpu::Buffer,
+    upload: Vec<u8>,
+    profiler: Option<Profiler>,
+    last_phases: PhaseTimes,
+}
+
+/// Refuse grids that do not fit the adapter, naming both numbers and the
+/// largest grid that would fit.
+pub fn check_fits(ctx: &GpuContext, n: usize) -> Result<()> {
+    let per_binding = ctx
+        .limits
+        .max_storage_buffer_binding_size
+        .min(ctx.limits.max_buffer_size);
+    let need = GridBuffers::largest_buffer(n);
+    if need > per_binding {
+        let mut fit = 8;
+        while fit * 2 <= 1024 && GridBuffers::largest_buffer(fit * 2) <= per_binding {
+            fit *= 2;
+        }
+        bail!(
+            "a {n}³ grid needs {:.1} MiB in one storage buffer (a half spectrum), but {} allows {:.1} MiB \
+             per storage binding; the largest grid that fits is {fit}³ (all buffers: {:.1} MiB), or use \
+             --backend cpu",
+            need as f64 / 1048576.0,
+            ctx.summary.name,
+            per_binding as f64 / 1048576.0,
+            GridBuffers::grid_bytes(fit) as f64 / 1048576.0
+        );
+    }
+    Ok(())
+}
+
+impl GpuFluid {
+    pub fn new(ctx: GpuContext, params: FluidParams, fft: FftKind) -> Result<GpuFluid> {
+        let n = params.grid.n;
+        ensure!(
+            n.is_power_of_two() && (8..=1024).contains(&n),
+            "GPU grid must be a power of two in 8..=1024, got {n}"
+        );
+        check_fits(&ctx, n)?;
+        let h = params.grid.h();
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let bufs = GridBuffers::new(&ctx, n, 1);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            bail!(
+                "the GPU ran out of memory allocating a {n}³ grid ({:.1} MiB) on {}: {e}; use a smaller grid or --backend cpu",
+                GridBuffers::grid_bytes(n) as f64 / 1048576.0,
+                ctx.summary.name
+            );
+        }
+        let rhs = kernels::rhs(&ctx, &bufs, h, params.density, params.dt)?;
+        let solve = kernels::solve(&ctx, &bufs, h, params.density, params.viscosity, params.dt)?;
+        let reduce = kernels::reduce(&ctx, &bufs)?;
+        let fft = make_fft(&ctx, n, &bufs, fft)?;
+        let summary_read = map_buffer(&ctx, "reduce.read", 8 * reduce.groups as u64);
+        let readback = map_buffer(&ctx, "U,W.read", 32);
+        ctx.check()?;
+        Ok(GpuFluid {
+            ctx,
+            params,
+            bufs,
+            rhs,
+            solve,
+            reduce,
+            fft,
+            rod: None,
+            readback,
+            summary_read,
+            upload: Vec::new(),
+            profiler: None,
+            last_phases: PhaseTimes::default(),
+        })
+    }
+
+    pub fn fft_name(&self) -> &'static str {
+        self.fft.name()
+    }
+
+    /// Time every phase with timestamp queries from now on (for `ibrod bench`).
+    pub fn enable_profiling(&mut self) -> Result<()> {
+        if !self.ctx.timestamps {
+            bail!(
+                "{} does not support timestamp queries",
+                self.ctx.summary.name
+            );
+        }
+        let count = 2 * PHASES.len() as u32;
+        let set = self.ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("phases"),
+            ty: wgpu::QueryType::Timestamp,
+            count,
+        });
+        let resolve = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("phases.resolve"),
+            size: 8 * count as u64,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let read = map_buffer(&self.ctx, "phases.read", 8 * count as u64);
+        let period_ns = self.ctx.queue.get_timestamp_period() as f64;
+        self.profiler = Some(Profiler {
+            set,
+            resolve,
+            read,
+            period_ns,
+        });
+        Ok(())
+    }
+
+    /// Device time per phase of the last step (empty unless profiling).
+    pub fn phase_times(&self) -> &PhaseTimes {
+        &self.last_phases
+    }
+
+    /// Build (or rebuild, if the rod layout changed) the rod-dependent kernels.
+    fn ensure_rod_kernels(&mut self, points: usize, c: f64) -> Result<()> {
+        if let Some(r) = &self.rod
+            && r.points == points
+            && r.c == c
+        {
+            return Ok(());
+        }
+        let h = self.params.grid.h();
+        let delta = DeltaKernel::new(c, h)?;
+        if points > self.bufs.capacity {
+            let cap = points.next_power_of_two();
+            self.bufs.rod = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("rod"),
+                size: kernels::rod_bytes(cap),
+                usage: kernels::STORAGE,
+                mapped_at_creation: false,
+            });
+            self.bufs.out = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("U,W"),
+                size: 32 * cap as u64,
+                usage: kernels::STORAGE,
+                mapped_at_creation: false,
+            });
+            self.bufs.capacity = cap;
+            self.readback = map_buffer(&self.ctx, "U,W.read", 32 * cap as u64);
+            // rhs reads the rod header: rebind it to the new buffer.
+            self.rhs = kernels::rhs(
+                &self.ctx,
+                &self.bufs,
+                h,
+                self.params.density,
+                self.params.dt,
+            )?;
+        }
+        let spread = kernels::spread(&self.ctx, &self.bufs, h, c, delta.support(), points)?;
+        let interpolate =
+            kernels::interpolate(&self.ctx, &self.bufs, h, c, delta.support(), points)?;
+        self.rod = Some(RodKernels {
+            spread,
+            interpolate,
+            points,
+            c,
+        });
+        Ok(())
+    }
+
+    /// Fill the per-step upload: header (fixed-point scale) and points.
+    fn pack(&mut self, rods: &[RodCoupling<'_>], delta: &DeltaKernel) -> usize {
+        let grid = self.params.grid;
+        let (h, n, len) = (grid.h(), grid.n as i64, grid.length);
+        let c = delta.c;
+        // A bound on |f_b| at any node and on every partial sum, so the i32
+        // fixed-point sums cannot overflow: max δ = (φmax/c)³ and
+        // |G0 δ| ≤ √3 φmax³/(2h c³), with φmax = φ(0) = 1/2.
+        let phi_max: f64 = 0.5;
+        let delta_max = (phi_max / c).powi(3);
+        let grad_max = 3f64.sqrt() * phi_max.powi(3) / (2.0 * h * c.powi(3));
+        let mut bound = 0.0;
+        let mut points = Vec::new();
+        for r in rods {
+            for ((x, f), t) in r.positions.iter().zip(r.force).zip(r.torque) {
+                bound += r.ds * (f.length() * delta_max + 0.5 * t.length() * grad_max);
+                let mut first = [0u32; 4];
+                let mut frac = [0f32; 4];
+                for a in 0..3 {
+                    let xw = x[a].rem_euclid(len);
+                    let f0 = delta.first_node(xw);
+                    frac[a] = (xw / h - f0 as f64) as f32;
+                    first[a] = f0.rem_euclid(n) as u32;
+                }
+                points.push(GpuPoint {
+                    first,
+                    frac,
+                    force: [f.x as f32, f.y as f32, f.z as f32, r.ds as f32],
+                    torque: [t.x as f32, t.y as f32, t.z as f32, 0.0],
+                });
+            }
+        }
+        // 2^30 leaves a factor 2 for rounding of the f32 contributions.
+        let scale = if bound > 0.0 && bound.is_finite() {
+            (1u64 << 30) as f64 / bound
+        } else {
+            1.0
+        };
+        let header = RodHeader {
+            scale: scale as f32,
+            inv_scale: (1.0 / scale) as f32,
+            points: points.len() as u32,
+            _pad: 0,
+        };
+        self.upload.clear();
+        self.upload.extend_from_slice(bytemuck::bytes_of(&header));
+        self.upload.extend_from_slice(bytemuck::cast_slice(&points));
+        points.len()
+    }
+
+    fn pass<'e>(
+        &self,
+        enc: &'e mut wgpu::CommandEncoder,
+        label: &str,
+        phase: Option<usize>,
+    ) -> wgpu::ComputePass<'e> {
+        enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes: match (&self.profiler, phase) {
+                (Some(p), Some(i)) => Some(wgpu::ComputePassTimestampWrites {
+                    query_set: &p.set,
+                    beginning_of_pass_write_index: Some(2 * i as u32),
+                    end_of_pass_write_index: Some(2 * i as u32 + 1),
+                }),
+                _ => None,
+            },
+        })
+    }
+
+    fn stamps(&self, phase: usize) -> Option<Stamps<'_>> {
+        self.profiler.as_ref().map(|p| Stamps {
+            set: &p.set,
+            begin: 2 * phase as u32,
+            end: 2 * phase as u32 + 1,
+        })
+    }
+
+    /// Download uⁿ (f32 → f64), for tests and checkpoints.
+    pub fn velocity(&self) -> Result<VectorField> {
+        let n3 = self.params.grid.len();
+        let mut v = VectorField::zeros(&self.params.grid);
+        for (c, buf) in self.bufs.u.iter().enumerate() {
+            let data = self.download(buf, 4 * n3 as u64)?;
+            let f: &[f32] = bytemuck::cast_slice(&data);
+            v.c[c].iter_mut().zip(f).for_each(|(d, s)| *d = *s as f64);
+        }
+        Ok(v)
+    }
+
+    /// Upload uⁿ (f64 → f32).
+    pub fn set_velocity(&mut self, v: &VectorField) -> Result<()> {
+        let n3 = self.params.grid.len();
+        ensure!(
+            v.c.iter().all(|c| c.len() == n3),
+            "velocity field has the wrong size for a {}³ grid",
+            self.params.grid.n
+        );
+        for (c, buf) in self.bufs.u.iter().enumerate() {
+            let f: Vec<f32> = v.c[c].iter().map(|&x| x as f32).collect();
+            self.ctx
+                .queue
+                .write_buffer(buf, 0, bytemuck::cast_slice(&f));
+        }
+        self.ctx.queue.submit([]);
+        self.ctx.wait()?;
+        self.ctx.check()
+    }
+
+    /// The buffers, for kernel tests.
+    pub fn buffers(&self) -> &GridBuffers {
+        &self.bufs
+    }
+
+    /// Copy `size` bytes of `buf` to the host (a test and checkpoint path,
+    /// never the per-step one).
+    pub fn download(&self, buf: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let staging = map_buffer(&self.ctx, "download", size);
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(buf, 0, &staging, 0, size);
+        self.ctx.queue.submit([enc.finish()]);
+        read_mapped(&self.ctx, &staging, size)
+    }
+
+    /// Run only spreading for `rods` and return f_b in f64 (for kernel tests).
+    pub fn spread_only(&mut self, rods: &[RodCoupling<'_>]) -> Result<VectorField> {
+        let delta = self.prepare(rods)?;
+        let _ = delta;
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        for f in &self.bufs.f {
+            enc.clear_buffer(f, 0, None);
+        }
+        {
+            let mut pass = self.pass(&mut enc, "spread", None);
+            self.rod
+                .as_ref()
+                .expect("prepared")
+                .spread
+                .encode(&mut pass);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let header: RodHeader = *bytemuck::from_bytes(&self.upload[..16]);
+        let n3 = self.params.grid.len();
+        let mut v = VectorField::zeros(&self.params.grid);
+        for c in 0..3 {
+            let data = self.download(&self.bufs.f[c], 4 * n3 as u64)?;
+            let fixed: &[i32] = bytemuck::cast_slice(&data);
+            v.c[c]
+                .iter_mut()
+                .zip(fixed)
+                .for_each(|(d, s)| *d = *s as f64 / header.scale as f64);
+        }
+        self.ctx.check()?;
+        Ok(v)
+    }
+
+    /// Run only interpolation of the current uⁿ at the rods' points.
+    pub fn interpolate_only(
+        &mut self,
+        rods: &[RodCoupling<'_>],
+        out: &mut Vec<RodVelocity>,
+    ) -> Result<()> {
+        self.prepare(rods)?;
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = self.pass(&mut enc, "interpolate", None);
+            self.rod
+                .as_ref()
+                .expect("prepared")
+                .interpolate
+                .encode(&mut pass);
+        }
+        self.finish_step(enc, rods, out)
+    }
+
+    /// Run only the solve kernel on spectra given in the GPU layout
+    /// (m_x fastest), returning the solved spectra (for kernel tests).
+    pub fn solve_only(&mut self, spectra: &[Vec<[f32; 2]>; 3]) -> Result<[Vec<[f32; 2]>; 3]> {
+        for (buf, s) in self.bufs.spec.iter().zip(spectra) {
+            self.ctx.queue.write_buffer(buf, 0, bytemuck::cast_slice(s));
+        }
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = self.pass(&mut enc, "solve", None);
+            self.solve.kernel.encode(&mut pass);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let size = self.bufs.spec[0].size();
+        let mut out: [Vec<[f32; 2]>; 3] = Default::default();
+        for (o, buf) in out.iter_mut().zip(&self.bufs.spec) {
+            *o = bytemuck::cast_slice(&self.download(buf, size)?).to_vec();
+        }
+        self.ctx.check()?;
+        Ok(out)
+    }
+
+    /// Run only the rhs kernel on a given f_b (f64, rounded to the fixed
+    /// point the spread kernel would produce) and the current uⁿ; returns r.
+    pub fn rhs_only(&mut self, fb: &VectorField, scale: f32) -> Result<VectorField> {
+        let header = RodHeader {
+            scale,
+            inv_scale: 1.0 / scale,
+            points: 0,
+            _pad: 0,
+        };
+        self.ctx
+            .queue
+            .write_buffer(&self.bufs.rod, 0, bytemuck::bytes_of(&header));
+        for (buf, f) in self.bufs.f.iter().zip(&fb.c) {
+            let fixed: Vec<i32> = f
+                .iter()
+                .map(|&x| (x as f32 * scale).round() as i32)
+                .collect();
+            self.ctx
+                .queue
+                .write_buffer(buf, 0, bytemuck::cast_slice(&fixed));
+        }
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = self.pass(&mut enc, "rhs", None);
+            self.rhs.encode(&mut pass);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let n3 = self.params.grid.len();
+        let mut v = VectorField::zeros(&self.params.grid);
+        for c in 0..3 {
+            let data = self.download(&self.bufs.f[c], 4 * n3 as u64)?;
+            let r: &[f32] = bytemuck::cast_slice(&data);
+            v.c[c].iter_mut().zip(r).for_each(|(d, s)| *d = *s as f64);
+        }
+        self.ctx.check()?;
+        Ok(v)
+    }
+
+    /// Check the rods, build kernels for their layout and write the upload.
+    fn prepare(&mut self, rods: &[RodCoupling<'_>]) -> Result<DeltaKernel> {
+        ensure!(!rods.is_empty(), "the GPU backend needs at least one rod");
+        let c = rods[0].delta_width;
+        ensure!(
+            rods.iter().all(|r| r.delta_width == c),
+            "the GPU backend needs one δ width for all rods (got {:?})",
+            rods.iter().map(|r| r.delta_width).collect::<Vec<_>>()
+        );
+        let points: usize = rods.iter().map(|r| r.positions.len()).sum();
+        ensure!(points > 0, "the rods have no points");
+        self.ensure_rod_kernels(points, c)?;
+        let delta = DeltaKernel::new(c, self.params.grid.h())?;
+        self.pack(rods, &delta);
+        self.ctx.queue.write_buffer(&self.bufs.rod, 0, &self.upload);
+        Ok(delta)
+    }
+
+    /// Copy U, W back, submit, wait, and unpack per rod.
+    fn finish_step(
+        &mut self,
+        mut enc: wgpu::CommandEncoder,
+        rods: &[RodCoupling<'_>],
+        out: &mut Vec<RodVelocity>,
+    ) -> Result<()> {
+        let points: usize = rods.iter().map(|r| r.positions.len()).sum();
+        let bytes = 32 * points as u64;
+        enc.copy_buffer_to_buffer(&self.bufs.out, 0, &self.readback, 0, bytes);
+        if let Some(p) = &self.profiler {
+            let count = 2 * PHASES.len() as u32;
+            enc.resolve_query_set(&p.set, 0..count, &p.resolve, 0);
+            enc.copy_buffer_to_buffer(&p.resolve, 0, &p.read, 0, 8 * count as u64);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let data = read_mapped(&self.ctx, &self.readback, bytes)?;
+        let v: &[[f32; 4]] = bytemuck::cast_slice(&data);
+        out.resize_with(rods.len(), RodVelocity::default);
+        let mut k = 0;
+        for (r, o) in rods.iter().zip(out.iter_mut()) {
+            let l = r.positions.len();
+            o.u.clear();
+            o.w.clear();
+            for i in 0..l {
+                let (u, w) = (v[2 * (k + i)], v[2 * (k + i) + 1]);
+                o.u.push(DVec3::new(u[0] as f64, u[1] as f64, u[2] as f64));
+                o.w.push(DVec3::new(w[0] as f64, w[1] as f64, w[2] as f64));
+            }
+            k += l;
+        }
+        if let Some(p) = &self.profiler {
+            let count = 2 * PHASES.len() as u64;
+            let ts = read_mapped(&self.ctx, &p.read, 8 * count)?;
+            let ticks: &[u64] = bytemuck::cast_slice(&ts);
+            self.last_phases.ms = PHASES
+                .iter()
+                .enumerate()
+                .map(|(i, name)| {
+                    let d = ticks[2 * i + 1].wrapping_sub(ticks[2 * i]) as f64 * p.period_ns * 1e-6;
+                    (name.to_string(), d)
+                })
+                .collect();
+        }
+        self.ctx.check()
+    }
+}
+
+impl FluidBackend for GpuFluid {
+    fn describe(&self) -> String {
+        format!(
+            "gpu ({}, fft {}, f32)",
+            self.ctx.summary.line(),
+            self.fft.name()
+        )
+    }
+
+    fn enable_profiling(&mut self) -> Result<()> {
+        GpuFluid::enable_profiling(self)
+    }
+
+    fn phase_times(&self) -> Vec<(String, f64)> {
+        self.last_phases.ms.clone()
+    }
+
+    fn bytes_per_step(&self) -> u64 {
+        let n = self.params.grid.n as u64;
+        let n3 = n * n * n;
+        let spec = (n / 2 + 1) * n * n * 8;
+        // clear f_b (write); rhs (read u, f_b; write r); each 3D FFT reads and
+        // writes every element once per axis pass, x pass: real ↔ spectrum,
+        // y and z passes: spectrum ↔ spectrum; the solve reads and writes the
+        // spectra once. Three components throughout; spreading and
+        // interpolation touch only the rods' supports.
+        let fft = 4 * n3 + spec + 2 * 2 * spec;
+        3 * (4 * n3) + 3 * (3 * 4 * n3) + 2 * 3 * fft + 3 * 2 * spec
+    }
+
+    fn step(&mut self, rods: &[RodCoupling<'_>], out: &mut Vec<RodVelocity>) -> Result<()> {
+        self.prepare(rods)?;
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("step"),
+            });
+        for f in &self.bufs.f {
+            enc.clear_buffer(f, 0, None);
+        }
+        let rk = self.rod.as_ref().expect("prepared");
+        {
+            let mut pass = self.pass(&mut enc, "spread", Some(0));
+            rk.spread.encode(&mut pass);
+        }
+        {
+            let mut pass = self.pass(&mut enc, "rhs", Some(1));
+            self.rhs.encode(&mut pass);
+        }
+        self.fft.encode_forward(&mut enc, self.stamps(2));
+        {
+            let mut pass = self.pass(&mut enc, "solve", Some(3));
+            self.solve.kernel.encode(&mut pass);
+        }
+        self.fft.encode_inverse(&mut enc, self.stamps(4));
+        {
+            let mut pass = self.pass(&mut enc, "interpolate", Some(5));
+            rk.interpolate.encode(&mut pass);
+        }
+        self.finish_step(enc, rods, out).context("GPU step")
+    }
+
+    fn summary(&self) -> FluidSummary {
+        let run = || -> Result<FluidSummary> {
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = self.pass(&mut enc, "reduce", None);
+                self.reduce.kernel.encode(&mut pass);
+            }
+            let bytes = 8 * self.reduce.groups as u64;
+            enc.copy_buffer_to_buffer(&self.reduce.partial, 0, &self.summary_read, 0, bytes);
+            self.ctx.queue.submit([enc.finish()]);
+            let data = read_mapped(&self.ctx, &self.summary_read, bytes)?;
+            let parts: &[[f32; 2]] = bytemuck::cast_slice(&data);
+            let sum: f64 = parts.iter().map(|p| p[0] as f64).sum();
+            let max = parts.iter().map(|p| p[1] as f64).fold(0.0, f64::max);
+            let h = self.params.grid.h();
+            Ok(FluidSummary {
+                kinetic_energy: 0.5 * self.params.density * sum * h * h * h,
+                max_speed: max.sqrt(),
+            })
+        };
+        // A failed read-back becomes NaN, which the time loop reports as a
+        // non-finite state with the step and time.
+        run().unwrap_or(FluidSummary {
+            kinetic_energy: f64::NAN,
+            max_speed: f64::NAN,
+        })
+    }
+}
+
+fn map_buffer(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(8),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// Map the first `size` bytes of a MAP_READ buffer after the queue drains.
+fn read_mapped(ctx: &GpuContext, buf: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+    let slice = buf.slice(..size);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait()?;
+    rx.recv()
+        .context("GPU read-back was dropped")?
+        .context("mapping a GPU buffer for read-back")?;
+    let data = slice.get_mapped_range().to_vec();
+    buf.unmap();
+    Ok(data)
+}
+
+fn make_fft(
+    ctx: &GpuContext,
+    n: usize,
+    bufs: &GridBuffers,
+    kind: FftKind,
+) -> Result<Box<dyn GpuFft>> {
+    let fb = FftBuffers {
+        real_in: [&bufs.f[0], &bufs.f[1], &bufs.f[2]],
+        spectrum: [&bufs.spec[0], &bufs.spec[1], &bufs.spec[2]],
+        real_out: [&bufs.u[0], &bufs.u[1], &bufs.u[2]],
+    };
+    match kind {
+        FftKind::Auto | FftKind::Stockham => {
+            let _ = (ctx, n, fb);
+            bail!("the Stockham FFT is not merged yet")
+        }
+        FftKind::Vkfft => {
+            bail!("--fft vkfft: the VkFFT path is not built into this version; use --fft stockham")
+        }
+    }
+}

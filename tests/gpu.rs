@@ -1,0 +1,408 @@
+//! The GPU backend against the f64 CPU oracle, kernel by kernel and for
+//! whole runs. Runs on whatever adapter wgpu finds — Mesa lavapipe in CI.
+//! A machine with no adapter at all fails these tests loudly: the GPU path
+//! is part of the product, and skipping would hide that it never ran.
+
+use glam::DVec3;
+use ibrod::backend::{FluidBackend, RodCoupling, RodVelocity};
+use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField, coupling, spectral};
+use ibrod::gpu::GpuContext;
+use ibrod::gpu::fluid::{FftKind, GpuFluid};
+
+fn context() -> GpuContext {
+    // SAFETY of the environment: Mesa's WSI only warns without it.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", "/tmp") };
+    }
+    GpuContext::open(None).unwrap_or_else(|e| {
+        panic!("GPU tests need an adapter (install mesa-vulkan-drivers for lavapipe): {e:#}")
+    })
+}
+
+fn params(n: usize) -> FluidParams {
+    FluidParams {
+        grid: Grid::new(n, 10.0),
+        density: 1.0,
+        viscosity: 0.01,
+        dt: 0.01,
+    }
+}
+
+fn gpu(n: usize) -> GpuFluid {
+    GpuFluid::new(context(), params(n), FftKind::Stockham).expect("GPU backend")
+}
+
+/// splitmix64 in [-1, 1).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+    fn vec(&mut self) -> DVec3 {
+        DVec3::new(self.next(), self.next(), self.next())
+    }
+    fn field(&mut self, grid: &Grid, amp: f64) -> VectorField {
+        let mut v = VectorField::zeros(grid);
+        for c in &mut v.c {
+            c.iter_mut().for_each(|x| *x = amp * self.next());
+        }
+        v
+    }
+}
+
+struct Points {
+    x: Vec<DVec3>,
+    f: Vec<DVec3>,
+    n: Vec<DVec3>,
+}
+
+/// Random points anywhere (also outside the box: unwrapped positions).
+fn points(rng: &mut Rng, count: usize, length: f64) -> Points {
+    Points {
+        x: (0..count)
+            .map(|_| rng.vec() * length * 0.8 + DVec3::splat(length / 2.0))
+            .collect(),
+        f: (0..count).map(|_| rng.vec()).collect(),
+        n: (0..count).map(|_| rng.vec()).collect(),
+    }
+}
+
+fn coupling_of(p: &Points, c: f64) -> RodCoupling<'_> {
+    RodCoupling {
+        positions: &p.x,
+        force: &p.f,
+        torque: &p.n,
+        ds: 0.07,
+        delta_width: c,
+    }
+}
+
+fn max_abs(v: &VectorField) -> f64 {
+    v.c.iter().flatten().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+fn max_diff(a: &VectorField, b: &VectorField) -> f64 {
+    a.c.iter()
+        .flatten()
+        .zip(b.c.iter().flatten())
+        .fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+fn max_vec_diff(a: &[DVec3], b: &[DVec3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0, |m, (x, y)| m.max((*x - *y).abs().max_element()))
+}
+
+fn max_vec(a: &[DVec3]) -> f64 {
+    a.iter().fold(0.0, |m, x| m.max(x.abs().max_element()))
+}
+
+#[test]
+fn spread_matches_cpu_and_keeps_totals() {
+    for (n, ratio) in [(16, 1.0), (32, 1.0), (32, 2.0), (16, 0.5)] {
+        let mut g = gpu(n);
+        let grid = Grid::new(n, 10.0);
+        let mut rng = Rng(n as u64 * 7 + ratio as u64);
+        let p = points(&mut rng, 50, 10.0);
+        let rod = coupling_of(&p, ratio * grid.h());
+        let got = g.spread_only(&[rod]).unwrap();
+        let mut want = VectorField::zeros(&grid);
+        coupling::spread(&grid, &rod, &mut want).unwrap();
+        let rel = max_diff(&got, &want) / max_abs(&want);
+        println!("spread {n}³ c = {ratio} h: max rel error {rel:.2e}");
+        // Measured ≤ 3e-7 (f32 weights, fixed-point sums).
+        assert!(rel < 3e-6, "spread {n}³ c = {ratio}h: {rel:.2e}");
+        // Total force (64): Σ f_b h³ = Σ (−f_k) Δs, on the GPU path.
+        let h3 = grid.h().powi(3);
+        let total: Vec<f64> = got.c.iter().map(|c| c.iter().sum::<f64>() * h3).collect();
+        let expect = p.f.iter().fold(DVec3::ZERO, |s, f| s + *f) * rod.ds;
+        let scale = p.f.iter().map(|f| f.length()).sum::<f64>() * rod.ds;
+        for a in 0..3 {
+            // Measured ≤ 2e-7 of Σ|F|Δs.
+            assert!(
+                (total[a] - expect[a]).abs() < 2e-6 * scale,
+                "(64) component {a}: {} vs {}",
+                total[a],
+                expect[a]
+            );
+        }
+    }
+}
+
+#[test]
+fn torque_identity_70_on_the_gpu_path() {
+    // Points well inside the box so the support does not wrap; x is then
+    // the node coordinate itself.
+    let n = 32;
+    let grid = Grid::new(n, 10.0);
+    let mut g = gpu(n);
+    let mut rng = Rng(70);
+    let p = Points {
+        x: (0..40)
+            .map(|_| rng.vec() * 2.0 + DVec3::splat(5.0))
+            .collect(),
+        f: (0..40).map(|_| rng.vec()).collect(),
+        n: (0..40).map(|_| rng.vec()).collect(),
+    };
+    let rod = coupling_of(&p, grid.h());
+    let fb = g.spread_only(&[rod]).unwrap();
+    let h = grid.h();
+    let mut torque = DVec3::ZERO;
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let idx = grid.index(i, j, k);
+                let x = DVec3::new(i as f64, j as f64, k as f64) * h;
+                torque += x.cross(DVec3::new(fb.c[0][idx], fb.c[1][idx], fb.c[2][idx]));
+            }
+        }
+    }
+    torque *= h.powi(3);
+    let expect =
+        p.x.iter()
+            .zip(&p.f)
+            .zip(&p.n)
+            .fold(DVec3::ZERO, |s, ((x, f), t)| s + x.cross(*f) + *t)
+            * rod.ds;
+    let scale: f64 =
+        p.x.iter()
+            .zip(&p.f)
+            .zip(&p.n)
+            .map(|((x, f), t)| x.length() * f.length() + t.length())
+            .sum::<f64>()
+            * rod.ds;
+    let err = (torque - expect).abs().max_element() / scale;
+    println!("(70) on the GPU: rel error {err:.2e}");
+    // Measured ≈ 1e-7 (f32 weights).
+    assert!(err < 1e-5, "(70): {torque} vs {expect}");
+}
+
+#[test]
+fn interpolate_matches_cpu_and_is_adjoint_to_spread() {
+    for (n, ratio) in [(16, 1.0), (32, 1.0), (32, 2.0)] {
+        let grid = Grid::new(n, 10.0);
+        let mut g = gpu(n);
+        let mut rng = Rng(100 + n as u64);
+        let u = rng.field(&grid, 1.0);
+        g.set_velocity(&u).unwrap();
+        let p = points(&mut rng, 40, 10.0);
+        let rod = coupling_of(&p, ratio * grid.h());
+        let mut got = Vec::new();
+        g.interpolate_only(&[rod], &mut got).unwrap();
+        let mut want = RodVelocity::default();
+        coupling::interpolate(&grid, &u, &p.x, rod.delta_width, &mut want).unwrap();
+        let eu = max_vec_diff(&got[0].u, &want.u) / max_vec(&want.u);
+        let ew = max_vec_diff(&got[0].w, &want.w) / max_vec(&want.w);
+        println!("interpolate {n}³ c = {ratio}h: U {eu:.2e}, W {ew:.2e}");
+        // Measured ≤ 1e-6 for U and W.
+        assert!(eu < 1e-5 && ew < 1e-5, "U {eu:.2e} W {ew:.2e}");
+
+        // (39) on the GPU path: ⟨spread(F, N), u⟩ h³ = Σ (F·U + N·W) Δs.
+        let fb = g.spread_only(&[rod]).unwrap();
+        let h3 = grid.h().powi(3);
+        let lhs: f64 = (0..3)
+            .map(|c| fb.c[c].iter().zip(&u.c[c]).map(|(a, b)| a * b).sum::<f64>())
+            .sum::<f64>()
+            * h3;
+        let rhs: f64 = (0..p.x.len())
+            .map(|k| p.f[k].dot(got[0].u[k]) + p.n[k].dot(got[0].w[k]))
+            .sum::<f64>()
+            * rod.ds;
+        let scale: f64 = (0..p.x.len())
+            .map(|k| {
+                p.f[k].length() * got[0].u[k].length() + p.n[k].length() * got[0].w[k].length()
+            })
+            .sum::<f64>()
+            * rod.ds;
+        let e = (lhs - rhs).abs() / scale;
+        println!("adjointness {n}³: {e:.2e}");
+        // Measured ≤ 3e-7.
+        assert!(e < 5e-6, "(39): {lhs} vs {rhs}");
+    }
+}
+
+#[test]
+fn rhs_matches_cpu() {
+    for n in [16, 32] {
+        let grid = Grid::new(n, 10.0);
+        let prm = params(n);
+        let mut g = gpu(n);
+        let mut rng = Rng(200 + n as u64);
+        let u = rng.field(&grid, 0.5);
+        let fb = rng.field(&grid, 2.0);
+        g.set_velocity(&u).unwrap();
+        let scale = 1e8f32;
+        let got = g.rhs_only(&fb, scale).unwrap();
+        let mut want = fb.clone();
+        spectral::build_rhs(&prm, &u, &mut want, true);
+        let rel = max_diff(&got, &want) / max_abs(&want);
+        println!("rhs {n}³: max rel error {rel:.2e}");
+        // Measured ≈ 6e-8 (f32 round-off on values of ~50).
+        assert!(rel < 1e-6, "rhs {n}³: {rel:.2e}");
+    }
+}
+
+#[test]
+fn solve_matches_the_per_mode_formula() {
+    let n = 16;
+    let prm = params(n);
+    let mut g = gpu(n);
+    let nh = n / 2 + 1;
+    let mut rng = Rng(300);
+    let spectra: [Vec<[f32; 2]>; 3] = std::array::from_fn(|_| {
+        (0..nh * n * n)
+            .map(|_| [rng.next() as f32, rng.next() as f32])
+            .collect()
+    });
+    let got = g.solve_only(&spectra).unwrap();
+    let (gs, lam) = spectral::symbols(&prm.grid);
+    let inv_n3 = 1.0 / (n * n * n) as f64;
+    let mut worst: f64 = 0.0;
+    for mz in 0..n {
+        for my in 0..n {
+            for mx in 0..nh {
+                let idx = mx + nh * (my + n * mz);
+                let gv = DVec3::new(gs[mx], gs[my], gs[mz]);
+                let d = prm.density / prm.dt + prm.viscosity * (lam[mx] + lam[my] + lam[mz]);
+                for part in 0..2 {
+                    let r = DVec3::new(
+                        spectra[0][idx][part] as f64,
+                        spectra[1][idx][part] as f64,
+                        spectra[2][idx][part] as f64,
+                    ) * (inv_n3 / d);
+                    let want = if gv.length_squared() > 0.0 {
+                        r - gv * (gv.dot(r) / gv.length_squared())
+                    } else {
+                        r
+                    };
+                    for c in 0..3 {
+                        let e = (got[c][idx][part] as f64 - want[c]).abs()
+                            / (inv_n3 / (prm.density / prm.dt));
+                        worst = worst.max(e);
+                    }
+                }
+            }
+        }
+    }
+    println!("solve: max error relative to the mode scale {worst:.2e}");
+    // Measured ≈ 2e-7.
+    assert!(worst < 2e-6, "solve: {worst:.2e}");
+}
+
+/// A small ring scene with real loads, for whole-step comparisons.
+fn ring_scene(n: usize) -> ibrod::scene::Scene {
+    let text = ibrod::scene::BUILTIN
+        .iter()
+        .find(|(k, _)| *k == "quick")
+        .unwrap()
+        .1;
+    let mut s = ibrod::scene::Scene::from_toml(text, "quick").unwrap();
+    s.domain.cells = n;
+    s
+}
+
+#[test]
+fn one_step_matches_cpu() {
+    let scene = ring_scene(32);
+    let (ring, material, c) = scene.rod_setup(0);
+    let rod = ring.build(material);
+    let loads = rod.loads();
+    let coupling = RodCoupling {
+        positions: &rod.x,
+        force: &loads.force,
+        torque: &loads.torque,
+        ds: rod.ds,
+        delta_width: c,
+    };
+    let prm = params(32);
+    let mut cpu = CpuFluid::new(prm);
+    let mut g = gpu(32);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for _ in 0..3 {
+        cpu.step(&[coupling], &mut a).unwrap();
+        g.step(&[coupling], &mut b).unwrap();
+    }
+    let eu = max_vec_diff(&a[0].u, &b[0].u) / max_vec(&a[0].u);
+    let ew = max_vec_diff(&a[0].w, &b[0].w) / max_vec(&a[0].w);
+    let ev = max_diff(cpu.velocity(), &g.velocity().unwrap()) / max_abs(cpu.velocity());
+    println!("3 steps at 32³: U {eu:.2e}, W {ew:.2e}, u {ev:.2e}");
+    // Measured: U, W, u within ≈ 1e-5 relative (f32 FFTs).
+    assert!(
+        eu < 1e-4 && ew < 1e-4 && ev < 1e-4,
+        "U {eu:.2e} W {ew:.2e} u {ev:.2e}"
+    );
+    let (sa, sb) = (cpu.summary(), g.summary());
+    assert!(
+        (sa.kinetic_energy - sb.kinetic_energy).abs() < 1e-4 * sa.kinetic_energy,
+        "{sa:?} {sb:?}"
+    );
+    assert!(
+        (sa.max_speed - sb.max_speed).abs() < 1e-4 * sa.max_speed,
+        "{sa:?} {sb:?}"
+    );
+}
+
+fn run_quick(kind: ibrod::backend::BackendKind, steps: u64) -> ibrod::rod::Rod {
+    let scene = ring_scene(32);
+    let backend = ibrod::backend::create(kind, &scene, &Default::default()).unwrap();
+    let mut sim = ibrod::sim::Simulation::new(&scene, backend);
+    for _ in 0..steps {
+        sim.step().unwrap();
+    }
+    sim.rod
+}
+
+#[test]
+fn quick_scene_200_steps_gpu_matches_cpu_and_reruns_bitwise() {
+    use ibrod::backend::BackendKind;
+    let cpu = run_quick(BackendKind::Cpu, 200);
+    let g1 = run_quick(BackendKind::Gpu, 200);
+    let g2 = run_quick(BackendKind::Gpu, 200);
+    assert!(g1 == g2, "two GPU runs of the same scene differ");
+    let ex = max_vec_diff(&cpu.x, &g1.x);
+    let ed = cpu.triad.iter().zip(&g1.triad).fold(0.0f64, |m, (a, b)| {
+        m.max(
+            (*a - *b)
+                .abs()
+                .to_cols_array()
+                .iter()
+                .fold(0.0, |m, v| m.max(*v)),
+        )
+    });
+    let moved = max_vec_diff(&cpu.x, &run_quick(BackendKind::Cpu, 0).x);
+    println!("quick, 200 steps: |ΔX| {ex:.2e} cm (rod moved {moved:.2e} cm), |ΔD| {ed:.2e}");
+    // Measured ≈ 1e-7 cm and 1e-6 in the triads.
+    assert!(ex < 1e-5 && ed < 1e-4, "X {ex:.2e} D {ed:.2e}");
+    assert!(
+        moved > 100.0 * ex,
+        "the comparison must be on a rod that moved"
+    );
+}
+
+#[test]
+fn bad_requests_are_clear_errors() {
+    let e = GpuContext::open(Some("no-such-adapter-xyz"))
+        .err()
+        .expect("must fail")
+        .to_string();
+    assert!(
+        e.contains("no-such-adapter-xyz") && e.contains("available"),
+        "{e}"
+    );
+    let ctx = context();
+    // A 1024³ half spectrum is 4.3 GB in one binding: beyond every adapter we know.
+    let e = GpuFluid::new(ctx, params(1024), FftKind::Stockham)
+        .err()
+        .expect("must fail");
+    let msg = format!("{e:#}");
+    assert!(
+        msg.contains("largest grid that fits") && msg.contains("MiB"),
+        "{msg}"
+    );
+}
