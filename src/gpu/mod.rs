@@ -4,5 +4,6 @@
 
 pub mod context;
 pub mod fft;
+pub mod stockham;
 
 pub use context::{AdapterSummary, GpuContext};

@@ -1,0 +1,194 @@
+// FftRealX: the real-to-complex x pass (forward) and complex-to-real x pass
+// (inverse) by the half-length trick. A real x-line of N floats is read as
+// M = N/2 complex z_j = x_{2j} + i x_{2j+1}; a workgroup holds `batch` whole
+// lines in workgroup memory and runs Stockham stages of length M (radix 4,
+// one radix-2 stage to finish odd log2 M).
+// Forward, after the length-M FFT Z: for k in 0..=M, with Z_M = Z_0,
+//   X_k = E_k + W^k O_k, E_k = (Z_k + conj Z_{M-k})/2, O_k = (Z_k - conj Z_{M-k})/(2i),
+// W = e^{-2πi/N}, written to the half spectrum at m_x = k of line l = j + N k_z.
+// Inverse, before the length-M inverse FFT: imaginary parts of X_0 and X_M
+// are dropped (as a c2r transform does), then for k in 0..M
+//   Z_k = (X_k + conj X_{M-k}) + i W^{-k} (X_k - conj X_{M-k}),
+// so that the unnormalised inverse gives N z_j, i.e. N x. Twiddles come from
+// the f32 table tw[m] = e^{-2πi m/N} built in f64 on the host (tw_step = 2).
+
+struct Params {
+    len: u32,      // M = N/2 (power of two, 4..=256)
+    batch: u32,    // lines per workgroup; batch * len <= HALF
+    lines: u32,    // N²
+    nh: u32,       // N/2 + 1
+    stride: u32,   // unused (layout of FftLines' parameters)
+    outer: u32,    // unused
+    tw_step: u32,  // 2: table index of e^{-2πi u/M} is 2u
+    inverse: u32,  // 0 forward (real -> spec), 1 inverse (spec -> real)
+}
+
+const WG: u32 = 64u;
+const HALF: u32 = 512u;
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> tw: array<vec2<f32>>;
+// The real field as pairs (x_{2j}, x_{2j+1}); forward input, inverse output.
+@group(0) @binding(2) var<storage, read_write> real: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read_write> spec: array<vec2<f32>>;
+
+var<workgroup> sh: array<vec2<f32>, 1024>;
+
+fn cmul(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x);
+}
+
+// e^{∓2πi u/N}: the table entry, conjugated for the inverse.
+fn twiddle(u: u32) -> vec2<f32> {
+    let w = tw[u];
+    return select(w, vec2<f32>(w.x, -w.y), p.inverse != 0u);
+}
+
+// Multiplication by e^{∓iπ/2} = ∓i (forward -i, inverse +i).
+fn rot(v: vec2<f32>) -> vec2<f32> {
+    let s = select(-1.0, 1.0, p.inverse != 0u);
+    return s * vec2<f32>(-v.y, v.x);
+}
+
+// One radix-4 Stockham stage from sh[src..] to sh[HALF - src..]: sub-transforms
+// of size ns become size 4 ns.
+fn radix4(lid: u32, src: u32, ns: u32) {
+    let len = p.len;
+    let q4 = len / 4u;
+    let cnt = p.batch * q4;
+    let dst = HALF - src;
+    let tstep = (len / (4u * ns)) * p.tw_step;
+    for (var q = lid; q < cnt; q += WG) {
+        let b = q / q4;
+        let j = q - b * q4;
+        let base = b * len;
+        let k = j & (ns - 1u);
+        let u = k * tstep;
+        let a0 = sh[src + base + j];
+        let a1 = cmul(sh[src + base + j + q4], twiddle(u));
+        let a2 = cmul(sh[src + base + j + 2u * q4], twiddle(2u * u));
+        let a3 = cmul(sh[src + base + j + 3u * q4], twiddle(3u * u));
+        let s0 = a0 + a2;
+        let d0 = a0 - a2;
+        let s1 = a1 + a3;
+        let d1 = rot(a1 - a3);
+        let o = dst + base + (j - k) * 4u + k;
+        sh[o] = s0 + s1;
+        sh[o + ns] = d0 + d1;
+        sh[o + 2u * ns] = s0 - s1;
+        sh[o + 3u * ns] = d0 - d1;
+    }
+}
+
+// One radix-2 Stockham stage (the last one when log2 L is odd).
+fn radix2(lid: u32, src: u32, ns: u32) {
+    let len = p.len;
+    let h = len / 2u;
+    let cnt = p.batch * h;
+    let dst = HALF - src;
+    let tstep = (len / (2u * ns)) * p.tw_step;
+    for (var q = lid; q < cnt; q += WG) {
+        let b = q / h;
+        let j = q - b * h;
+        let base = b * len;
+        let k = j & (ns - 1u);
+        let a0 = sh[src + base + j];
+        let a1 = cmul(sh[src + base + j + h], twiddle(k * tstep));
+        let o = dst + base + (j - k) * 2u + k;
+        sh[o] = a0 + a1;
+        sh[o + ns] = a0 - a1;
+    }
+}
+
+// All stages; the data starts in sh[0..] and the result's offset is returned.
+fn stages(lid: u32) -> u32 {
+    var src = 0u;
+    var ns = 1u;
+    loop {
+        if 4u * ns > p.len {
+            break;
+        }
+        radix4(lid, src, ns);
+        workgroupBarrier();
+        src = HALF - src;
+        ns = 4u * ns;
+    }
+    if ns < p.len {
+        radix2(lid, src, ns);
+        workgroupBarrier();
+        src = HALF - src;
+    }
+    return src;
+}
+
+fn conj(v: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(v.x, -v.y);
+}
+
+// i v
+fn times_i(v: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(-v.y, v.x);
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
+        @builtin(num_workgroups) nwg: vec3<u32>) {
+    let line0 = (wid.x + wid.y * nwg.x) * p.batch;
+    let m = p.len;
+    let nh = p.nh;
+    let total = p.batch * m;
+    if p.inverse == 0u {
+        for (var e = lid; e < total; e += WG) {
+            let line = line0 + e / m;
+            var v = vec2<f32>(0.0, 0.0);
+            if line < p.lines {
+                v = real[line0 * m + e];
+            }
+            sh[e] = v;
+        }
+    } else {
+        for (var e = lid; e < total; e += WG) {
+            let b = e / m;
+            let k = e - b * m;
+            let line = line0 + b;
+            var z = vec2<f32>(0.0, 0.0);
+            if line < p.lines {
+                var a = spec[line * nh + k];
+                var c = spec[line * nh + m - k];
+                if k == 0u {
+                    a.y = 0.0;
+                    c.y = 0.0;
+                }
+                let s = a + conj(c);
+                let d = a - conj(c);
+                z = s + times_i(cmul(conj(tw[k]), d));
+            }
+            sh[e] = z;
+        }
+    }
+    workgroupBarrier();
+    let r = stages(lid);
+    if p.inverse == 0u {
+        let outs = p.batch * (m + 1u);
+        for (var o = lid; o < outs; o += WG) {
+            let b = o / (m + 1u);
+            let k = o - b * (m + 1u);
+            let line = line0 + b;
+            if line < p.lines {
+                let zk = sh[r + b * m + (k % m)];
+                let zc = conj(sh[r + b * m + ((m - k) % m)]);
+                let even = 0.5 * (zk + zc);
+                // (zk - zc) / (2i) = -i (zk - zc) / 2
+                let odd = -0.5 * times_i(zk - zc);
+                spec[line * nh + k] = even + cmul(tw[k], odd);
+            }
+        }
+    } else {
+        for (var e = lid; e < total; e += WG) {
+            let line = line0 + e / m;
+            if line < p.lines {
+                real[line0 * m + e] = sh[r + e];
+            }
+        }
+    }
+}

@@ -1,0 +1,352 @@
+//! The project's own GPU FFT: per-axis line transforms with whole lines in
+//! workgroup memory and Stockham autosort stages (radix 4, one radix-2
+//! stage to finish an odd log2 of the length).
+//!
+//! Forward, per component: `FftRealX` (real_in → spectrum, real-to-complex
+//! along x by the half-length trick, pre/post-processing fused into the
+//! kernel), then `FftLines` along y and along z, in place in the spectrum.
+//! Inverse: `FftLines` along z, then y (in place; the spectrum is
+//! clobbered), then `FftRealX` (spectrum → real_out). Layouts are those of
+//! `super::fft`. Twiddles are one f32 table e^{-2πi m/N}, m in 0..N,
+//! computed in f64 on the host. No atomics: results are deterministic.
+
+use super::context::GpuContext;
+use super::fft::{FftBuffers, GpuFft, Stamps};
+use anyhow::{Result, bail};
+use wgpu::util::DeviceExt;
+
+/// Threads per workgroup in both kernels (`WG` in the shaders).
+const WORKGROUP: u32 = 64;
+/// Complex values per half of the workgroup ping-pong array (`HALF`).
+const HALF: u32 = 512;
+/// Bytes of workgroup memory both kernels declare: 2 × HALF vec2<f32>.
+const WORKGROUP_BYTES: u32 = 2 * HALF * 8;
+
+/// Uniform parameters shared by both kernels' `Params`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    len: u32,
+    batch: u32,
+    lines: u32,
+    nh: u32,
+    stride: u32,
+    outer: u32,
+    tw_step: u32,
+    inverse: u32,
+}
+
+/// Lines of length `len` one workgroup transforms: enough to give every
+/// thread work in each radix-4 stage (batch × len ≥ 4 × WORKGROUP).
+fn batch_for(len: u32) -> u32 {
+    (4 * WORKGROUP / len).max(1)
+}
+
+/// A workgroup grid of at least `groups` workgroups within `max_dim` per
+/// dimension; the shaders form the linear index wid.x + wid.y nwg.x and mask
+/// the excess.
+fn grid(groups: u32, max_dim: u32) -> (u32, u32) {
+    if groups <= max_dim {
+        (groups.max(1), 1)
+    } else {
+        let gy = groups.div_ceil(max_dim);
+        (groups.div_ceil(gy), gy)
+    }
+}
+
+/// One recorded dispatch per component of one kernel configuration.
+struct Pass {
+    label: &'static str,
+    pipeline: wgpu::ComputePipeline,
+    groups: [wgpu::BindGroup; 3],
+    grid: (u32, u32),
+}
+
+impl Pass {
+    fn record(&self, encoder: &mut wgpu::CommandEncoder, stamps: Option<wgpu::ComputePassTimestampWrites<'_>>) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(self.label),
+            timestamp_writes: stamps,
+        });
+        pass.set_pipeline(&self.pipeline);
+        for g in &self.groups {
+            pass.set_bind_group(0, g, &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+        }
+    }
+}
+
+/// Drives `shaders/fft_real_x.wgsl`: the x pass, real-to-complex (forward)
+/// or complex-to-real (inverse), over the N² x-lines.
+pub struct FftRealX;
+
+impl FftRealX {
+    pub const SOURCE: &'static str = include_str!("../../shaders/fft_real_x.wgsl");
+
+    fn params(n: u32, inverse: bool) -> Params {
+        let m = n / 2;
+        Params {
+            len: m,
+            batch: batch_for(m),
+            lines: n * n,
+            nh: m + 1,
+            stride: 0,
+            outer: 0,
+            tw_step: 2,
+            inverse: inverse as u32,
+        }
+    }
+}
+
+/// Drives `shaders/fft_lines.wgsl`: complex length-N line FFTs along y or z
+/// over the (N/2+1) N lines of a half spectrum, in place.
+pub struct FftLines;
+
+impl FftLines {
+    pub const SOURCE: &'static str = include_str!("../../shaders/fft_lines.wgsl");
+
+    /// `axis` 1 (y) or 2 (z). Lines are numbered l = m_x + (N/2+1) m_other,
+    /// so the lines of one workgroup are adjacent in m_x.
+    fn params(n: u32, axis: usize, inverse: bool) -> Params {
+        let nh = n / 2 + 1;
+        let (stride, outer) = match axis {
+            1 => (nh, nh * n),
+            _ => (nh * n, nh),
+        };
+        Params {
+            len: n,
+            batch: batch_for(n),
+            lines: nh * n,
+            nh,
+            stride,
+            outer,
+            tw_step: 1,
+            inverse: inverse as u32,
+        }
+    }
+}
+
+/// The Stockham GPU FFT bound to one set of `FftBuffers`.
+pub struct StockhamFft {
+    n: usize,
+    /// x, y, z passes.
+    forward: [Pass; 3],
+    /// z, y, x passes.
+    inverse: [Pass; 3],
+    /// Kept alive for the bind groups.
+    _twiddles: wgpu::Buffer,
+    _uniforms: Vec<wgpu::Buffer>,
+}
+
+impl StockhamFft {
+    /// Smallest and largest supported grid sizes.
+    pub const MIN_N: usize = 8;
+    pub const MAX_N: usize = 512;
+
+    /// Compile the kernels and bind them to `bufs` for an N³ grid; N must be
+    /// a power of two in 8..=512. Fails, naming the limit, when the adapter
+    /// cannot run the kernels or bind buffers of this size, and when a
+    /// buffer is smaller than the layout needs.
+    pub fn new(ctx: &GpuContext, n: usize, bufs: FftBuffers<'_>) -> Result<Self> {
+        if !n.is_power_of_two() || !(Self::MIN_N..=Self::MAX_N).contains(&n) {
+            bail!(
+                "the Stockham GPU FFT needs N a power of two in {}..={}, got N = {n}",
+                Self::MIN_N,
+                Self::MAX_N
+            );
+        }
+        let l = &ctx.limits;
+        let need = |what: &str, have: u64, want: u64| -> Result<()> {
+            if have < want {
+                bail!(
+                    "the Stockham GPU FFT at N = {n} needs {what} >= {want}, but {} offers {have}",
+                    ctx.summary.name
+                );
+            }
+            Ok(())
+        };
+        need(
+            "max_compute_workgroup_storage_size",
+            l.max_compute_workgroup_storage_size.into(),
+            WORKGROUP_BYTES.into(),
+        )?;
+        need(
+            "max_compute_invocations_per_workgroup",
+            l.max_compute_invocations_per_workgroup.into(),
+            WORKGROUP.into(),
+        )?;
+        need(
+            "max_compute_workgroup_size_x",
+            l.max_compute_workgroup_size_x.into(),
+            WORKGROUP.into(),
+        )?;
+        need(
+            "max_storage_buffers_per_shader_stage",
+            l.max_storage_buffers_per_shader_stage.into(),
+            3,
+        )?;
+        let nh = n / 2 + 1;
+        let real_bytes = (n * n * n * 4) as u64;
+        let spec_bytes = (nh * n * n * 8) as u64;
+        need(
+            "max_storage_buffer_binding_size",
+            l.max_storage_buffer_binding_size,
+            real_bytes.max(spec_bytes),
+        )?;
+        for (name, set, want) in [
+            ("real_in", &bufs.real_in, real_bytes),
+            ("spectrum", &bufs.spectrum, spec_bytes),
+            ("real_out", &bufs.real_out, real_bytes),
+        ] {
+            for (c, b) in set.iter().enumerate() {
+                if b.size() < want {
+                    bail!(
+                        "FFT buffer {name}[{c}] has {} bytes; N = {n} needs {want}",
+                        b.size()
+                    );
+                }
+            }
+        }
+
+        let dev = &ctx.device;
+        let tw: Vec<[f32; 2]> = (0..n)
+            .map(|m| {
+                let a = -2.0 * std::f64::consts::PI * m as f64 / n as f64;
+                [a.cos() as f32, a.sin() as f32]
+            })
+            .collect();
+        let twiddles = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("fft twiddles"),
+            contents: bytemuck::cast_slice(&tw),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let x_pipe = ctx.pipeline("fft_real_x", FftRealX::SOURCE)?;
+        let l_pipe = ctx.pipeline("fft_lines", FftLines::SOURCE)?;
+        let max_dim = l.max_compute_workgroups_per_dimension;
+        let n32 = n as u32;
+        let mut uniforms = Vec::new();
+        let mut uniform = |p: &Params| {
+            let b = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("fft params"),
+                contents: bytemuck::bytes_of(p),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            uniforms.push(b.clone());
+            b
+        };
+        let bind = |pipe: &wgpu::ComputePipeline, u: &wgpu::Buffer, data: &[&wgpu::Buffer]| {
+            let mut entries = vec![
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: u.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: twiddles.as_entire_binding(),
+                },
+            ];
+            for (i, b) in data.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 2 + i as u32,
+                    resource: b.as_entire_binding(),
+                });
+            }
+            dev.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("fft"),
+                layout: &pipe.get_bind_group_layout(0),
+                entries: &entries,
+            })
+        };
+        let mut x_pass = |label: &'static str, inverse: bool, real: &[&wgpu::Buffer; 3]| {
+            let p = FftRealX::params(n32, inverse);
+            let u = uniform(&p);
+            Pass {
+                label,
+                groups: std::array::from_fn(|c| bind(&x_pipe, &u, &[real[c], bufs.spectrum[c]])),
+                pipeline: x_pipe.clone(),
+                grid: grid(p.lines.div_ceil(p.batch), max_dim),
+            }
+        };
+        let x_fwd = x_pass("fft x forward", false, &bufs.real_in);
+        let x_inv = x_pass("fft x inverse", true, &bufs.real_out);
+        let mut line_pass = |label: &'static str, axis: usize, inverse: bool| {
+            let p = FftLines::params(n32, axis, inverse);
+            let u = uniform(&p);
+            Pass {
+                label,
+                groups: std::array::from_fn(|c| bind(&l_pipe, &u, &[bufs.spectrum[c]])),
+                pipeline: l_pipe.clone(),
+                grid: grid(p.lines.div_ceil(p.batch), max_dim),
+            }
+        };
+        let y_fwd = line_pass("fft y forward", 1, false);
+        let z_fwd = line_pass("fft z forward", 2, false);
+        let z_inv = line_pass("fft z inverse", 2, true);
+        let y_inv = line_pass("fft y inverse", 1, true);
+        ctx.check()?;
+        Ok(StockhamFft {
+            n,
+            forward: [x_fwd, y_fwd, z_fwd],
+            inverse: [z_inv, y_inv, x_inv],
+            _twiddles: twiddles,
+            _uniforms: uniforms,
+        })
+    }
+
+    /// Grid size N.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    fn encode(passes: &[Pass; 3], encoder: &mut wgpu::CommandEncoder, stamps: Option<Stamps<'_>>) {
+        let last = passes.len() - 1;
+        for (i, p) in passes.iter().enumerate() {
+            let tw = stamps.and_then(|s| {
+                let begin = (i == 0).then_some(s.begin);
+                let end = (i == last).then_some(s.end);
+                (begin.is_some() || end.is_some()).then_some(wgpu::ComputePassTimestampWrites {
+                    query_set: s.set,
+                    beginning_of_pass_write_index: begin,
+                    end_of_pass_write_index: end,
+                })
+            });
+            p.record(encoder, tw);
+        }
+    }
+}
+
+impl GpuFft for StockhamFft {
+    fn name(&self) -> &'static str {
+        "stockham"
+    }
+
+    fn encode_forward(&self, encoder: &mut wgpu::CommandEncoder, stamps: Option<Stamps<'_>>) {
+        Self::encode(&self.forward, encoder, stamps);
+    }
+
+    fn encode_inverse(&self, encoder: &mut wgpu::CommandEncoder, stamps: Option<Stamps<'_>>) {
+        Self::encode(&self.inverse, encoder, stamps);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_covers_and_respects_the_limit() {
+        assert_eq!(grid(10, 65535), (10, 1));
+        for groups in [65535u32, 65536, 131584, 262144, 1 << 20] {
+            let (gx, gy) = grid(groups, 65535);
+            assert!(gx <= 65535 && gy <= 65535);
+            assert!(gx as u64 * gy as u64 >= groups as u64);
+        }
+    }
+
+    #[test]
+    fn batches_fit_workgroup_memory() {
+        for len in [4u32, 8, 16, 32, 64, 128, 256, 512] {
+            assert!(batch_for(len) * len <= HALF);
+        }
+    }
+}
