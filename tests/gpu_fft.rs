@@ -1,0 +1,371 @@
+//! The Stockham GPU FFT against the CPU oracle `Fft3` (rustfft/realfft in
+//! f64), on whatever adapter is present: lavapipe in CI. A missing adapter
+//! fails these tests; they never skip.
+
+use ibrod::fluid::spectral::Fft3;
+use ibrod::gpu::GpuContext;
+use ibrod::gpu::fft::{FftBuffers, GpuFft, Stamps};
+use ibrod::gpu::stockham::StockhamFft;
+use rustfft::num_complex::Complex64;
+use std::sync::OnceLock;
+
+fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| {
+        GpuContext::open(None).unwrap_or_else(|e| panic!("GPU FFT tests need an adapter: {e:#}"))
+    })
+}
+
+/// Deterministic pseudo-random numbers in [-1, 1).
+fn random(len: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    (0..len)
+        .map(|_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        })
+        .collect()
+}
+
+struct Setup {
+    real_in: [wgpu::Buffer; 3],
+    spectrum: [wgpu::Buffer; 3],
+    real_out: [wgpu::Buffer; 3],
+    fft: StockhamFft,
+}
+
+fn storage(bytes: usize, label: &str) -> wgpu::Buffer {
+    ctx().device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes as u64,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn nh(n: usize) -> usize {
+    n / 2 + 1
+}
+
+impl Setup {
+    fn new(n: usize) -> Setup {
+        let real_in = std::array::from_fn(|_| storage(n * n * n * 4, "real_in"));
+        let spectrum = std::array::from_fn(|_| storage(nh(n) * n * n * 8, "spectrum"));
+        let real_out = std::array::from_fn(|_| storage(n * n * n * 4, "real_out"));
+        let fft = StockhamFft::new(
+            ctx(),
+            n,
+            FftBuffers {
+                real_in: [&real_in[0], &real_in[1], &real_in[2]],
+                spectrum: [&spectrum[0], &spectrum[1], &spectrum[2]],
+                real_out: [&real_out[0], &real_out[1], &real_out[2]],
+            },
+        )
+        .expect("StockhamFft::new");
+        Setup {
+            real_in,
+            spectrum,
+            real_out,
+            fft,
+        }
+    }
+
+    fn run(&self, forward: bool) {
+        let c = ctx();
+        let mut enc = c.device.create_command_encoder(&Default::default());
+        if forward {
+            self.fft.encode_forward(&mut enc, None);
+        } else {
+            self.fft.encode_inverse(&mut enc, None);
+        }
+        c.queue.submit([enc.finish()]);
+        c.wait().unwrap();
+        c.check().unwrap();
+    }
+
+    fn write_real(&self, comp: usize, x: &[f64]) {
+        let v: Vec<f32> = x.iter().map(|&a| a as f32).collect();
+        ctx()
+            .queue
+            .write_buffer(&self.real_in[comp], 0, bytemuck::cast_slice(&v));
+    }
+
+    /// `s` in the GPU layout m_x + (N/2+1)(m_y + N m_z).
+    fn write_spectrum(&self, comp: usize, s: &[Complex64]) {
+        let v: Vec<[f32; 2]> = s.iter().map(|z| [z.re as f32, z.im as f32]).collect();
+        ctx()
+            .queue
+            .write_buffer(&self.spectrum[comp], 0, bytemuck::cast_slice(&v));
+    }
+
+    fn read_real(&self, comp: usize) -> Vec<f64> {
+        let v: Vec<f32> = read(&self.real_out[comp]);
+        v.into_iter().map(f64::from).collect()
+    }
+
+    fn read_spectrum(&self, comp: usize) -> Vec<Complex64> {
+        let v: Vec<f32> = read(&self.spectrum[comp]);
+        v.chunks(2)
+            .map(|p| Complex64::new(p[0] as f64, p[1] as f64))
+            .collect()
+    }
+}
+
+fn read<T: bytemuck::Pod>(buf: &wgpu::Buffer) -> Vec<T> {
+    let c = ctx();
+    let staging = c.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("read back"),
+        size: buf.size(),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = c.device.create_command_encoder(&Default::default());
+    enc.copy_buffer_to_buffer(buf, 0, &staging, 0, buf.size());
+    c.queue.submit([enc.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |r| r.expect("map"));
+    c.wait().unwrap();
+    let out = bytemuck::cast_slice(&staging.get_mapped_range(..)).to_vec();
+    staging.unmap();
+    out
+}
+
+/// Index of mode (mx, my, mz) in the GPU layout and in `Fft3`'s.
+fn gpu_index(n: usize, mx: usize, my: usize, mz: usize) -> usize {
+    mx + nh(n) * (my + n * mz)
+}
+fn cpu_index(n: usize, mx: usize, my: usize, mz: usize) -> usize {
+    mx * n * n + my * n + mz
+}
+
+fn to_gpu_layout(n: usize, cpu: &[Complex64]) -> Vec<Complex64> {
+    let mut g = vec![Complex64::default(); cpu.len()];
+    for mz in 0..n {
+        for my in 0..n {
+            for mx in 0..nh(n) {
+                g[gpu_index(n, mx, my, mz)] = cpu[cpu_index(n, mx, my, mz)];
+            }
+        }
+    }
+    g
+}
+
+/// max |a - b| / max |b|
+fn rel_err_c(a: &[Complex64], b: &[Complex64]) -> f64 {
+    let num = a.iter().zip(b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+    num / b.iter().map(|y| y.norm()).fold(0.0, f64::max)
+}
+fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    let num = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    num / b.iter().map(|y| y.abs()).fold(0.0, f64::max)
+}
+
+/// Forward transforms of three random components vs `Fft3`; returns the
+/// worst relative error.
+fn forward_error(n: usize) -> f64 {
+    let s = Setup::new(n);
+    let mut oracle = Fft3::new(n);
+    let xs: Vec<Vec<f64>> = (0..3).map(|c| random(n * n * n, 11 + c as u64)).collect();
+    for (c, x) in xs.iter().enumerate() {
+        s.write_real(c, x);
+    }
+    s.run(true);
+    let mut worst = 0.0f64;
+    for (c, x) in xs.iter().enumerate() {
+        let mut real = x.clone();
+        let mut spec = vec![Complex64::default(); oracle.spectrum_len()];
+        oracle.forward(&mut real, &mut spec);
+        let e = rel_err_c(&s.read_spectrum(c), &to_gpu_layout(n, &spec));
+        worst = worst.max(e);
+    }
+    println!("N = {n}: forward max relative error {worst:.3e}");
+    worst
+}
+
+/// Inverse transforms of three random (not Hermitian) spectra vs `Fft3`,
+/// which like the GPU drops the imaginary parts at m_x = 0, N/2 before the
+/// complex-to-real step.
+fn inverse_error(n: usize) -> f64 {
+    let s = Setup::new(n);
+    let mut oracle = Fft3::new(n);
+    let len = oracle.spectrum_len();
+    let specs: Vec<Vec<Complex64>> = (0..3)
+        .map(|c| {
+            let r = random(2 * len, 101 + c as u64);
+            r.chunks(2).map(|p| Complex64::new(p[0], p[1])).collect()
+        })
+        .collect();
+    for (c, sp) in specs.iter().enumerate() {
+        s.write_spectrum(c, &to_gpu_layout(n, sp));
+    }
+    s.run(false);
+    let mut worst = 0.0f64;
+    for (c, sp) in specs.iter().enumerate() {
+        let mut spec = sp.clone();
+        let mut real = vec![0.0; n * n * n];
+        oracle.inverse(&mut spec, &mut real);
+        worst = worst.max(rel_err(&s.read_real(c), &real));
+    }
+    println!("N = {n}: inverse max relative error {worst:.3e}");
+    worst
+}
+
+#[test]
+fn forward_matches_rustfft() {
+    // Measured on lavapipe: 8: 1.04e-7, 16: 1.56e-7, 32: 2.05e-7, 64: 1.91e-7.
+    for (n, tol) in [(8, 1e-6), (16, 1.5e-6), (32, 2e-6), (64, 2e-6)] {
+        let e = forward_error(n);
+        assert!(e < tol, "N = {n}: forward error {e:.3e} >= {tol:.1e}");
+    }
+}
+
+#[test]
+fn inverse_matches_rustfft() {
+    // Measured on lavapipe: 8: 1.19e-7, 16: 1.37e-7, 32: 1.69e-7.
+    for (n, tol) in [(8, 1.2e-6), (16, 1.4e-6), (32, 1.7e-6)] {
+        let e = inverse_error(n);
+        assert!(e < tol, "N = {n}: inverse error {e:.3e} >= {tol:.1e}");
+    }
+}
+
+#[test]
+fn round_trip_is_n_cubed_times_identity() {
+    // Measured on lavapipe: 8: 2.53e-7, 16: 3.98e-7, 32: 5.69e-7.
+    for (n, tol) in [(8, 2.5e-6), (16, 4e-6), (32, 6e-6)] {
+        let s = Setup::new(n);
+        let xs: Vec<Vec<f64>> = (0..3).map(|c| random(n * n * n, 7 + c as u64)).collect();
+        for (c, x) in xs.iter().enumerate() {
+            s.write_real(c, x);
+        }
+        s.run(true);
+        s.run(false);
+        let scale = 1.0 / (n * n * n) as f64;
+        let mut worst = 0.0f64;
+        for (c, x) in xs.iter().enumerate() {
+            let y: Vec<f64> = s.read_real(c).iter().map(|v| v * scale).collect();
+            worst = worst.max(rel_err(&y, x));
+        }
+        println!("N = {n}: round trip max relative error {worst:.3e}");
+        assert!(worst < tol, "N = {n}: round trip error {worst:.3e} >= {tol:.1e}");
+    }
+}
+
+/// x = cos(2π (a i + b j + c k)/N) has exactly one stored mode, at
+/// (a, b, c) with value N³/2 (the conjugate partner (N-a, -b, -c) is not
+/// stored when 0 < a < N/2), which checks the layout and the sign.
+/// sin gives -i N³/2 there under e^{-2πi}.
+#[test]
+fn single_mode_gives_single_spike() {
+    let n = 16;
+    let s = Setup::new(n);
+    let (a, b, c) = (3usize, 5usize, 14usize);
+    let tp = 2.0 * std::f64::consts::PI / n as f64;
+    let mut fields = [vec![0.0; n * n * n], vec![0.0; n * n * n], vec![0.0; n * n * n]];
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let ph = tp * (a * i + b * j + c * k) as f64;
+                let idx = i + n * (j + n * k);
+                fields[0][idx] = ph.cos();
+                fields[1][idx] = ph.sin();
+                fields[2][idx] = 1.0;
+            }
+        }
+    }
+    for (comp, f) in fields.iter().enumerate() {
+        s.write_real(comp, f);
+    }
+    s.run(true);
+    let n3 = (n * n * n) as f64;
+    let spike = gpu_index(n, a, b, c);
+    let expect = [
+        (spike, Complex64::new(n3 / 2.0, 0.0)),
+        (spike, Complex64::new(0.0, -n3 / 2.0)),
+        (0, Complex64::new(n3, 0.0)),
+    ];
+    for (comp, (at, want)) in expect.into_iter().enumerate() {
+        let got = s.read_spectrum(comp);
+        for (i, z) in got.iter().enumerate() {
+            let target = if i == at { want } else { Complex64::default() };
+            assert!(
+                (z - target).norm() < 1e-3 * n3,
+                "component {comp}: mode {i} is {z}, expected {target} (spike at {at})"
+            );
+        }
+    }
+}
+
+#[test]
+fn rejects_unsupported_sizes() {
+    let dummy = storage(16, "dummy");
+    let bufs = || FftBuffers {
+        real_in: [&dummy; 3],
+        spectrum: [&dummy; 3],
+        real_out: [&dummy; 3],
+    };
+    for n in [0usize, 4, 12, 24, 1024] {
+        let err = StockhamFft::new(ctx(), n, bufs())
+            .err()
+            .unwrap_or_else(|| panic!("N = {n} accepted"))
+            .to_string();
+        assert!(err.contains("power of two"), "N = {n}: {err}");
+    }
+    // A supported N with buffers too small names the buffer.
+    let err = StockhamFft::new(ctx(), 8, bufs()).err().expect("small buffers accepted");
+    assert!(err.to_string().contains("real_in[0]"), "{err}");
+}
+
+/// Forward + inverse of the three components from timestamps (printed, not
+/// asserted).
+#[test]
+fn timing_forward_inverse() {
+    let c = ctx();
+    if !c.timestamps {
+        println!("adapter {} has no timestamp queries; no timing", c.summary.name);
+        return;
+    }
+    for n in [32usize, 64] {
+        let s = Setup::new(n);
+        let set = c.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("fft timing"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 4,
+        });
+        let resolve = c.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("resolve"),
+            size: 32,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let mut best = [f64::INFINITY; 3];
+        for rep in 0..4 {
+            let mut enc = c.device.create_command_encoder(&Default::default());
+            let st = |b, e| Some(Stamps { set: &set, begin: b, end: e });
+            s.fft.encode_forward(&mut enc, st(0, 1));
+            s.fft.encode_inverse(&mut enc, st(2, 3));
+            enc.resolve_query_set(&set, 0..4, &resolve, 0);
+            c.queue.submit([enc.finish()]);
+            c.wait().unwrap();
+            c.check().unwrap();
+            let t: Vec<u64> = read(&resolve);
+            let p = c.queue.get_timestamp_period() as f64 * 1e-6;
+            let ms = [
+                (t[1] - t[0]) as f64 * p,
+                (t[3] - t[2]) as f64 * p,
+                (t[3] - t[0]) as f64 * p,
+            ];
+            if rep > 0 {
+                for i in 0..3 {
+                    best[i] = best[i].min(ms[i]);
+                }
+            }
+        }
+        println!(
+            "N = {n} on {}: 3 forward {:.3} ms, 3 inverse {:.3} ms, forward+inverse {:.3} ms (best of 3)",
+            c.summary.name, best[0], best[1], best[2]
+        );
+    }
+}
