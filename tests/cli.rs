@@ -223,10 +223,69 @@ fn scenes_lists_every_builtin_and_bad_names_are_explained() {
         err.contains("no-such-scene") && err.contains("quick"),
         "{err}"
     );
+}
+
+#[test]
+fn gpu_backend_runs_through_the_cli_and_records_the_adapter() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), &tiny_scene(0.01, 0.1));
+    let out = tmp.path().join("out");
     let o = ibrod()
-        .args(["run", "quick", "--backend", "gpu", "--steps", "1"])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "gpu",
+            "--steps",
+            "10",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "GPU run failed (needs an adapter, e.g. lavapipe): {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let backend = info["backend"].as_str().unwrap();
+    assert!(
+        backend.starts_with("gpu (") && backend.contains("fft stockham"),
+        "{backend}"
+    );
+    assert!(
+        stdout.contains(backend),
+        "the adapter is printed at start:\n{stdout}"
+    );
+    assert_eq!(info["steps_done"], 10);
+
+    let o = ibrod()
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "gpu",
+            "--adapter",
+            "no-such-gpu",
+            "--steps",
+            "1",
+        ])
+        .args(["--out", tmp.path().join("o2").to_str().unwrap()])
         .output()
         .unwrap();
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--backend cpu"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no-such-gpu") && err.contains("available"),
+        "{err}"
+    );
+    assert!(
+        !tmp.path().join("o2").exists(),
+        "nothing is written when the backend cannot start"
+    );
 }

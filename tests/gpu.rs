@@ -116,7 +116,7 @@ fn spread_matches_cpu_and_keeps_totals() {
         coupling::spread(&grid, &rod, &mut want).unwrap();
         let rel = max_diff(&got, &want) / max_abs(&want);
         println!("spread {n}³ c = {ratio} h: max rel error {rel:.2e}");
-        // Measured ≤ 3e-7 (f32 weights, fixed-point sums).
+        // Measured ≤ 2.3e-7 (f32 weights, fixed-point sums), also for c = h/2.
         assert!(rel < 3e-6, "spread {n}³ c = {ratio}h: {rel:.2e}");
         // Total force (64): Σ f_b h³ = Σ (−f_k) Δs, on the GPU path.
         let h3 = grid.h().powi(3);
@@ -179,8 +179,8 @@ fn torque_identity_70_on_the_gpu_path() {
             * rod.ds;
     let err = (torque - expect).abs().max_element() / scale;
     println!("(70) on the GPU: rel error {err:.2e}");
-    // Measured ≈ 1e-7 (f32 weights).
-    assert!(err < 1e-5, "(70): {torque} vs {expect}");
+    // Measured 1.2e-8 (f32 weights).
+    assert!(err < 2e-7, "(70): {torque} vs {expect}");
 }
 
 #[test]
@@ -200,8 +200,8 @@ fn interpolate_matches_cpu_and_is_adjoint_to_spread() {
         let eu = max_vec_diff(&got[0].u, &want.u) / max_vec(&want.u);
         let ew = max_vec_diff(&got[0].w, &want.w) / max_vec(&want.w);
         println!("interpolate {n}³ c = {ratio}h: U {eu:.2e}, W {ew:.2e}");
-        // Measured ≤ 1e-6 for U and W.
-        assert!(eu < 1e-5 && ew < 1e-5, "U {eu:.2e} W {ew:.2e}");
+        // Measured ≤ 2.6e-7 for U and 1.9e-7 for W (16³, 32³; c = h, 2h).
+        assert!(eu < 3e-6 && ew < 3e-6, "U {eu:.2e} W {ew:.2e}");
 
         // (39) on the GPU path: ⟨spread(F, N), u⟩ h³ = Σ (F·U + N·W) Δs.
         let fb = g.spread_only(&[rod]).unwrap();
@@ -222,8 +222,8 @@ fn interpolate_matches_cpu_and_is_adjoint_to_spread() {
             * rod.ds;
         let e = (lhs - rhs).abs() / scale;
         println!("adjointness {n}³: {e:.2e}");
-        // Measured ≤ 3e-7.
-        assert!(e < 5e-6, "(39): {lhs} vs {rhs}");
+        // Measured ≤ 1.4e-8.
+        assert!(e < 2e-7, "(39): {lhs} vs {rhs}");
     }
 }
 
@@ -243,8 +243,8 @@ fn rhs_matches_cpu() {
         spectral::build_rhs(&prm, &u, &mut want, true);
         let rel = max_diff(&got, &want) / max_abs(&want);
         println!("rhs {n}³: max rel error {rel:.2e}");
-        // Measured ≈ 6e-8 (f32 round-off on values of ~50).
-        assert!(rel < 1e-6, "rhs {n}³: {rel:.2e}");
+        // Measured 1.3e-7 (f32 round-off on values of ~50).
+        assert!(rel < 1.5e-6, "rhs {n}³: {rel:.2e}");
     }
 }
 
@@ -291,7 +291,7 @@ fn solve_matches_the_per_mode_formula() {
         }
     }
     println!("solve: max error relative to the mode scale {worst:.2e}");
-    // Measured ≈ 2e-7.
+    // Measured 2.1e-7.
     assert!(worst < 2e-6, "solve: {worst:.2e}");
 }
 
@@ -332,9 +332,9 @@ fn one_step_matches_cpu() {
     let ew = max_vec_diff(&a[0].w, &b[0].w) / max_vec(&a[0].w);
     let ev = max_diff(cpu.velocity(), &g.velocity().unwrap()) / max_abs(cpu.velocity());
     println!("3 steps at 32³: U {eu:.2e}, W {ew:.2e}, u {ev:.2e}");
-    // Measured: U, W, u within ≈ 1e-5 relative (f32 FFTs).
+    // Measured U 1.1e-6, W 2.8e-7, u 3.4e-7 relative (f32 FFTs).
     assert!(
-        eu < 1e-4 && ew < 1e-4 && ev < 1e-4,
+        eu < 1e-5 && ew < 1e-5 && ev < 1e-5,
         "U {eu:.2e} W {ew:.2e} u {ev:.2e}"
     );
     let (sa, sb) = (cpu.summary(), g.summary());
@@ -377,8 +377,8 @@ fn quick_scene_200_steps_gpu_matches_cpu_and_reruns_bitwise() {
     });
     let moved = max_vec_diff(&cpu.x, &run_quick(BackendKind::Cpu, 0).x);
     println!("quick, 200 steps: |ΔX| {ex:.2e} cm (rod moved {moved:.2e} cm), |ΔD| {ed:.2e}");
-    // Measured ≈ 1e-7 cm and 1e-6 in the triads.
-    assert!(ex < 1e-5 && ed < 1e-4, "X {ex:.2e} D {ed:.2e}");
+    // Measured 2.6e-8 cm in X and 1.2e-7 in the triads.
+    assert!(ex < 3e-7 && ed < 1.5e-6, "X {ex:.2e} D {ed:.2e}");
     assert!(
         moved > 100.0 * ex,
         "the comparison must be on a rod that moved"

@@ -155,11 +155,19 @@ fn to_gpu_layout(n: usize, cpu: &[Complex64]) -> Vec<Complex64> {
 
 /// max |a - b| / max |b|
 fn rel_err_c(a: &[Complex64], b: &[Complex64]) -> f64 {
-    let num = a.iter().zip(b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+    let num = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
     num / b.iter().map(|y| y.norm()).fold(0.0, f64::max)
 }
 fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    let num = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let num = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     num / b.iter().map(|y| y.abs()).fold(0.0, f64::max)
 }
 
@@ -249,7 +257,10 @@ fn round_trip_is_n_cubed_times_identity() {
             worst = worst.max(rel_err(&y, x));
         }
         println!("N = {n}: round trip max relative error {worst:.3e}");
-        assert!(worst < tol, "N = {n}: round trip error {worst:.3e} >= {tol:.1e}");
+        assert!(
+            worst < tol,
+            "N = {n}: round trip error {worst:.3e} >= {tol:.1e}"
+        );
     }
 }
 
@@ -263,7 +274,11 @@ fn single_mode_gives_single_spike() {
     let s = Setup::new(n);
     let (a, b, c) = (3usize, 5usize, 14usize);
     let tp = 2.0 * std::f64::consts::PI / n as f64;
-    let mut fields = [vec![0.0; n * n * n], vec![0.0; n * n * n], vec![0.0; n * n * n]];
+    let mut fields = [
+        vec![0.0; n * n * n],
+        vec![0.0; n * n * n],
+        vec![0.0; n * n * n],
+    ];
     for k in 0..n {
         for j in 0..n {
             for i in 0..n {
@@ -314,7 +329,9 @@ fn rejects_unsupported_sizes() {
         assert!(err.contains("power of two"), "N = {n}: {err}");
     }
     // A supported N with buffers too small names the buffer.
-    let err = StockhamFft::new(ctx(), 8, bufs()).err().expect("small buffers accepted");
+    let err = StockhamFft::new(ctx(), 8, bufs())
+        .err()
+        .expect("small buffers accepted");
     assert!(err.to_string().contains("real_in[0]"), "{err}");
 }
 
@@ -324,7 +341,10 @@ fn rejects_unsupported_sizes() {
 fn timing_forward_inverse() {
     let c = ctx();
     if !c.timestamps {
-        println!("adapter {} has no timestamp queries; no timing", c.summary.name);
+        println!(
+            "adapter {} has no timestamp queries; no timing",
+            c.summary.name
+        );
         return;
     }
     for n in [32usize, 64] {
@@ -343,7 +363,13 @@ fn timing_forward_inverse() {
         let mut best = [f64::INFINITY; 3];
         for rep in 0..4 {
             let mut enc = c.device.create_command_encoder(&Default::default());
-            let st = |b, e| Some(Stamps { set: &set, begin: b, end: e });
+            let st = |b, e| {
+                Some(Stamps {
+                    set: &set,
+                    begin: b,
+                    end: e,
+                })
+            };
             s.fft.encode_forward(&mut enc, st(0, 1));
             s.fft.encode_inverse(&mut enc, st(2, 3));
             enc.resolve_query_set(&set, 0..4, &resolve, 0);

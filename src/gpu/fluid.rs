@@ -649,8 +649,7 @@ fn make_fft(
     };
     match kind {
         FftKind::Auto | FftKind::Stockham => {
-            let _ = (ctx, n, fb);
-            bail!("the Stockham FFT is not merged yet")
+            Ok(Box::new(super::stockham::StockhamFft::new(ctx, n, fb)?))
         }
         FftKind::Vkfft => {
             bail!("--fft vkfft: the VkFFT path is not built into this version; use --fft stockham")
