@@ -137,8 +137,9 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
-    /// Open the adapter whose name contains `name` (case-insensitive), or the
-    /// best one when `name` is None.
+    /// Open the adapter whose description contains `name` (case-insensitive;
+    /// the name, backend and driver as `ibrod info` prints them, so "gl"
+    /// picks llvmpipe through OpenGL), or the best one when `name` is None.
     pub fn open(name: Option<&str>) -> Result<GpuContext> {
         let instance = instance();
         let adapters = all_adapters(&instance);
@@ -155,11 +156,11 @@ impl GpuContext {
                     .collect();
                 match adapters
                     .into_iter()
-                    .find(|a| a.get_info().name.to_lowercase().contains(&lower))
+                    .find(|a| AdapterSummary::of(a).line().to_lowercase().contains(&lower))
                 {
                     Some(a) => a,
                     None => bail!(
-                        "no adapter name contains '{want}' (from --adapter or IBROD_ADAPTER); available:\n  {}",
+                        "no adapter matches '{want}' (from --adapter or IBROD_ADAPTER); available:\n  {}",
                         names.join("\n  ")
                     ),
                 }
