@@ -53,10 +53,14 @@ fn nh(n: usize) -> usize {
 
 impl Setup {
     fn new(n: usize) -> Setup {
+        Setup::with_grid_limit(n, u32::MAX)
+    }
+
+    fn with_grid_limit(n: usize, limit: u32) -> Setup {
         let real_in = std::array::from_fn(|_| storage(n * n * n * 4, "real_in"));
         let spectrum = std::array::from_fn(|_| storage(nh(n) * n * n * 8, "spectrum"));
         let real_out = std::array::from_fn(|_| storage(n * n * n * 4, "real_out"));
-        let fft = StockhamFft::new(
+        let fft = StockhamFft::with_grid_limit(
             ctx(),
             n,
             FftBuffers {
@@ -64,8 +68,9 @@ impl Setup {
                 spectrum: [&spectrum[0], &spectrum[1], &spectrum[2]],
                 real_out: [&real_out[0], &real_out[1], &real_out[2]],
             },
+            limit,
         )
-        .expect("StockhamFft::new");
+        .expect("StockhamFft::with_grid_limit");
         Setup {
             real_in,
             spectrum,
@@ -155,11 +160,19 @@ fn to_gpu_layout(n: usize, cpu: &[Complex64]) -> Vec<Complex64> {
 
 /// max |a - b| / max |b|
 fn rel_err_c(a: &[Complex64], b: &[Complex64]) -> f64 {
-    let num = a.iter().zip(b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+    let num = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
     num / b.iter().map(|y| y.norm()).fold(0.0, f64::max)
 }
 fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    let num = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let num = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     num / b.iter().map(|y| y.abs()).fold(0.0, f64::max)
 }
 
@@ -215,8 +228,8 @@ fn inverse_error(n: usize) -> f64 {
 
 #[test]
 fn forward_matches_rustfft() {
-    // Measured on lavapipe: 8: 1.04e-7, 16: 1.56e-7, 32: 2.05e-7, 64: 1.91e-7.
-    for (n, tol) in [(8, 1e-6), (16, 1.5e-6), (32, 2e-6), (64, 2e-6)] {
+    // Measured on lavapipe: 8: 1.22e-7, 16: 1.61e-7, 32: 2.04e-7, 64: 2.01e-7.
+    for (n, tol) in [(8, 1.2e-6), (16, 1.6e-6), (32, 2e-6), (64, 2e-6)] {
         let e = forward_error(n);
         assert!(e < tol, "N = {n}: forward error {e:.3e} >= {tol:.1e}");
     }
@@ -224,8 +237,8 @@ fn forward_matches_rustfft() {
 
 #[test]
 fn inverse_matches_rustfft() {
-    // Measured on lavapipe: 8: 1.19e-7, 16: 1.37e-7, 32: 1.69e-7.
-    for (n, tol) in [(8, 1.2e-6), (16, 1.4e-6), (32, 1.7e-6)] {
+    // Measured on lavapipe: 8: 1.22e-7, 16: 1.42e-7, 32: 2.03e-7.
+    for (n, tol) in [(8, 1.2e-6), (16, 1.4e-6), (32, 2e-6)] {
         let e = inverse_error(n);
         assert!(e < tol, "N = {n}: inverse error {e:.3e} >= {tol:.1e}");
     }
@@ -233,8 +246,8 @@ fn inverse_matches_rustfft() {
 
 #[test]
 fn round_trip_is_n_cubed_times_identity() {
-    // Measured on lavapipe: 8: 2.53e-7, 16: 3.98e-7, 32: 5.69e-7.
-    for (n, tol) in [(8, 2.5e-6), (16, 4e-6), (32, 6e-6)] {
+    // Measured on lavapipe: 8: 3.19e-7, 16: 5.34e-7, 32: 6.12e-7.
+    for (n, tol) in [(8, 3e-6), (16, 5e-6), (32, 6e-6)] {
         let s = Setup::new(n);
         let xs: Vec<Vec<f64>> = (0..3).map(|c| random(n * n * n, 7 + c as u64)).collect();
         for (c, x) in xs.iter().enumerate() {
@@ -249,7 +262,10 @@ fn round_trip_is_n_cubed_times_identity() {
             worst = worst.max(rel_err(&y, x));
         }
         println!("N = {n}: round trip max relative error {worst:.3e}");
-        assert!(worst < tol, "N = {n}: round trip error {worst:.3e} >= {tol:.1e}");
+        assert!(
+            worst < tol,
+            "N = {n}: round trip error {worst:.3e} >= {tol:.1e}"
+        );
     }
 }
 
@@ -263,7 +279,11 @@ fn single_mode_gives_single_spike() {
     let s = Setup::new(n);
     let (a, b, c) = (3usize, 5usize, 14usize);
     let tp = 2.0 * std::f64::consts::PI / n as f64;
-    let mut fields = [vec![0.0; n * n * n], vec![0.0; n * n * n], vec![0.0; n * n * n]];
+    let mut fields = [
+        vec![0.0; n * n * n],
+        vec![0.0; n * n * n],
+        vec![0.0; n * n * n],
+    ];
     for k in 0..n {
         for j in 0..n {
             for i in 0..n {
@@ -314,7 +334,9 @@ fn rejects_unsupported_sizes() {
         assert!(err.contains("power of two"), "N = {n}: {err}");
     }
     // A supported N with buffers too small names the buffer.
-    let err = StockhamFft::new(ctx(), 8, bufs()).err().expect("small buffers accepted");
+    let err = StockhamFft::new(ctx(), 8, bufs())
+        .err()
+        .expect("small buffers accepted");
     assert!(err.to_string().contains("real_in[0]"), "{err}");
 }
 
@@ -324,7 +346,10 @@ fn rejects_unsupported_sizes() {
 fn timing_forward_inverse() {
     let c = ctx();
     if !c.timestamps {
-        println!("adapter {} has no timestamp queries; no timing", c.summary.name);
+        println!(
+            "adapter {} has no timestamp queries; no timing",
+            c.summary.name
+        );
         return;
     }
     for n in [32usize, 64] {
@@ -343,7 +368,13 @@ fn timing_forward_inverse() {
         let mut best = [f64::INFINITY; 3];
         for rep in 0..4 {
             let mut enc = c.device.create_command_encoder(&Default::default());
-            let st = |b, e| Some(Stamps { set: &set, begin: b, end: e });
+            let st = |b, e| {
+                Some(Stamps {
+                    set: &set,
+                    begin: b,
+                    end: e,
+                })
+            };
             s.fft.encode_forward(&mut enc, st(0, 1));
             s.fft.encode_inverse(&mut enc, st(2, 3));
             enc.resolve_query_set(&set, 0..4, &resolve, 0);
@@ -367,5 +398,28 @@ fn timing_forward_inverse() {
             "N = {n} on {}: 3 forward {:.3} ms, 3 inverse {:.3} ms, forward+inverse {:.3} ms (best of 3)",
             c.summary.name, best[0], best[1], best[2]
         );
+    }
+}
+
+/// A 2D workgroup grid (forced by a tiny per-dimension limit) gives the
+/// same bits as the 1D grid, and repeated runs are bitwise identical.
+#[test]
+fn two_d_grid_and_determinism() {
+    let n = 16;
+    let x = random(n * n * n, 5);
+    let run = |limit: u32| {
+        let s = Setup::with_grid_limit(n, limit);
+        s.write_real(0, &x);
+        s.run(true);
+        let spec: Vec<f32> = read(&s.spectrum[0]);
+        s.run(false);
+        (spec, read::<f32>(&s.real_out[0]))
+    };
+    let reference = run(u32::MAX);
+    assert_eq!(run(u32::MAX), reference, "two runs differ");
+    // 1D workgroup counts here: x 4, y and z 5; limit 2 gives 2 x 2 and
+    // 2 x 3 grids, limit 3 gives 2 x 2 and 3 x 2 (one masked workgroup).
+    for limit in [2, 3] {
+        assert_eq!(run(limit), reference, "grid limit {limit} differs");
     }
 }

@@ -1,6 +1,6 @@
 //! The project's own GPU FFT: per-axis line transforms with whole lines in
-//! workgroup memory and Stockham autosort stages (radix 4, one radix-2
-//! stage to finish an odd log2 of the length).
+//! workgroup memory and Stockham autosort stages (radix 8, then one radix-4
+//! or radix-2 stage for the rest of log2 of the length).
 //!
 //! Forward, per component: `FftRealX` (real_in → spectrum, real-to-complex
 //! along x by the half-length trick, pre/post-processing fused into the
@@ -18,7 +18,7 @@ use wgpu::util::DeviceExt;
 /// Threads per workgroup in both kernels (`WG` in the shaders).
 const WORKGROUP: u32 = 64;
 /// Complex values per half of the workgroup ping-pong array (`HALF`).
-const HALF: u32 = 512;
+const HALF: u32 = 1024;
 /// Bytes of workgroup memory both kernels declare: 2 × HALF vec2<f32>.
 const WORKGROUP_BYTES: u32 = 2 * HALF * 8;
 
@@ -37,9 +37,12 @@ struct Params {
 }
 
 /// Lines of length `len` one workgroup transforms: enough to give every
-/// thread work in each radix-4 stage (batch × len ≥ 4 × WORKGROUP).
-fn batch_for(len: u32) -> u32 {
-    (4 * WORKGROUP / len).max(1)
+/// thread a butterfly in each radix-8 stage (batch × len ≥ 8 × WORKGROUP),
+/// and, with `strided`, at least 4 (2 at len 512) adjacent lines so that
+/// the strided loads of the y and z passes read 32-byte runs.
+fn batch_for(len: u32, strided: bool) -> u32 {
+    let b = (8 * WORKGROUP / len).max(1);
+    if strided { b.max(4.min(HALF / len)) } else { b }
 }
 
 /// A workgroup grid of at least `groups` workgroups within `max_dim` per
@@ -63,7 +66,11 @@ struct Pass {
 }
 
 impl Pass {
-    fn record(&self, encoder: &mut wgpu::CommandEncoder, stamps: Option<wgpu::ComputePassTimestampWrites<'_>>) {
+    fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        stamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(self.label),
             timestamp_writes: stamps,
@@ -87,7 +94,7 @@ impl FftRealX {
         let m = n / 2;
         Params {
             len: m,
-            batch: batch_for(m),
+            batch: batch_for(m, false),
             lines: n * n,
             nh: m + 1,
             stride: 0,
@@ -115,7 +122,7 @@ impl FftLines {
         };
         Params {
             len: n,
-            batch: batch_for(n),
+            batch: batch_for(n, true),
             lines: nh * n,
             nh,
             stride,
@@ -148,6 +155,18 @@ impl StockhamFft {
     /// cannot run the kernels or bind buffers of this size, and when a
     /// buffer is smaller than the layout needs.
     pub fn new(ctx: &GpuContext, n: usize, bufs: FftBuffers<'_>) -> Result<Self> {
+        Self::with_grid_limit(ctx, n, bufs, u32::MAX)
+    }
+
+    /// As `new`, with at most `max_per_dim` workgroups per grid dimension
+    /// (further capped by the adapter's limit): small values exercise the
+    /// 2D dispatch that only N = 512 needs on real limits.
+    pub fn with_grid_limit(
+        ctx: &GpuContext,
+        n: usize,
+        bufs: FftBuffers<'_>,
+        max_per_dim: u32,
+    ) -> Result<Self> {
         if !n.is_power_of_two() || !(Self::MIN_N..=Self::MAX_N).contains(&n) {
             bail!(
                 "the Stockham GPU FFT needs N a power of two in {}..={}, got N = {n}",
@@ -222,7 +241,10 @@ impl StockhamFft {
         });
         let x_pipe = ctx.pipeline("fft_real_x", FftRealX::SOURCE)?;
         let l_pipe = ctx.pipeline("fft_lines", FftLines::SOURCE)?;
-        let max_dim = l.max_compute_workgroups_per_dimension;
+        let max_dim = l
+            .max_compute_workgroups_per_dimension
+            .min(max_per_dim)
+            .max(1);
         let n32 = n as u32;
         let mut uniforms = Vec::new();
         let mut uniform = |p: &Params| {
@@ -346,7 +368,10 @@ mod tests {
     #[test]
     fn batches_fit_workgroup_memory() {
         for len in [4u32, 8, 16, 32, 64, 128, 256, 512] {
-            assert!(batch_for(len) * len <= HALF);
+            for strided in [false, true] {
+                let t = batch_for(len, strided) * len;
+                assert!((8 * WORKGROUP..=HALF).contains(&t), "{len} {strided}");
+            }
         }
     }
 }
