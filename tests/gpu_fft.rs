@@ -9,6 +9,13 @@ use ibrod::gpu::stockham::StockhamFft;
 use rustfft::num_complex::Complex64;
 use std::sync::OnceLock;
 
+/// Held by every test: the adapter is shared, and on lavapipe's two CPU
+/// threads concurrent tests would distort the printed timings.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn ctx() -> &'static GpuContext {
     static CTX: OnceLock<GpuContext> = OnceLock::new();
     CTX.get_or_init(|| {
@@ -228,6 +235,7 @@ fn inverse_error(n: usize) -> f64 {
 
 #[test]
 fn forward_matches_rustfft() {
+    let _serial = serial();
     // Measured on lavapipe: 8: 1.22e-7, 16: 1.61e-7, 32: 2.04e-7, 64: 2.01e-7.
     for (n, tol) in [(8, 1.2e-6), (16, 1.6e-6), (32, 2e-6), (64, 2e-6)] {
         let e = forward_error(n);
@@ -237,6 +245,7 @@ fn forward_matches_rustfft() {
 
 #[test]
 fn inverse_matches_rustfft() {
+    let _serial = serial();
     // Measured on lavapipe: 8: 1.22e-7, 16: 1.42e-7, 32: 2.03e-7.
     for (n, tol) in [(8, 1.2e-6), (16, 1.4e-6), (32, 2e-6)] {
         let e = inverse_error(n);
@@ -246,6 +255,7 @@ fn inverse_matches_rustfft() {
 
 #[test]
 fn round_trip_is_n_cubed_times_identity() {
+    let _serial = serial();
     // Measured on lavapipe: 8: 3.19e-7, 16: 5.34e-7, 32: 6.12e-7.
     for (n, tol) in [(8, 3e-6), (16, 5e-6), (32, 6e-6)] {
         let s = Setup::new(n);
@@ -275,6 +285,7 @@ fn round_trip_is_n_cubed_times_identity() {
 /// sin gives -i N³/2 there under e^{-2πi}.
 #[test]
 fn single_mode_gives_single_spike() {
+    let _serial = serial();
     let n = 16;
     let s = Setup::new(n);
     let (a, b, c) = (3usize, 5usize, 14usize);
@@ -320,6 +331,7 @@ fn single_mode_gives_single_spike() {
 
 #[test]
 fn rejects_unsupported_sizes() {
+    let _serial = serial();
     let dummy = storage(16, "dummy");
     let bufs = || FftBuffers {
         real_in: [&dummy; 3],
@@ -344,6 +356,7 @@ fn rejects_unsupported_sizes() {
 /// asserted).
 #[test]
 fn timing_forward_inverse() {
+    let _serial = serial();
     let c = ctx();
     if !c.timestamps {
         println!(
@@ -405,6 +418,7 @@ fn timing_forward_inverse() {
 /// same bits as the 1D grid, and repeated runs are bitwise identical.
 #[test]
 fn two_d_grid_and_determinism() {
+    let _serial = serial();
     let n = 16;
     let x = random(n * n * n, 5);
     let run = |limit: u32| {
@@ -421,5 +435,21 @@ fn two_d_grid_and_determinism() {
     // 2 x 3 grids, limit 3 gives 2 x 2 and 3 x 2 (one masked workgroup).
     for limit in [2, 3] {
         assert_eq!(run(limit), reference, "grid limit {limit} differs");
+    }
+}
+
+/// N = 128 and 256 (radix 8-8-2 and 8-8-4 lines, batches of 4 strided
+/// lines): too slow for every CI run on lavapipe; run with `--ignored`.
+#[test]
+#[ignore]
+fn larger_sizes() {
+    let _serial = serial();
+    // Measured on lavapipe: forward 128: 2.12e-7, 256: 2.15e-7;
+    // inverse 128: 2.09e-7, 256: 2.24e-7.
+    for n in [128, 256] {
+        let e = forward_error(n);
+        assert!(e < 3e-6, "N = {n}: forward error {e:.3e}");
+        let e = inverse_error(n);
+        assert!(e < 3e-6, "N = {n}: inverse error {e:.3e}");
     }
 }

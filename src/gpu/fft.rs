@@ -8,6 +8,9 @@
 
 use super::context::GpuContext;
 
+/// The project's own implementation (`--fft stockham`), in `super::stockham`.
+pub use super::stockham::StockhamFft;
+
 /// The buffers one FFT plan is bound to: three components each.
 pub struct FftBuffers<'a> {
     /// Forward input (N³ f32 each); may be overwritten by the forward pass.
