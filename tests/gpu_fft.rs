@@ -9,6 +9,13 @@ use ibrod::gpu::stockham::StockhamFft;
 use rustfft::num_complex::Complex64;
 use std::sync::OnceLock;
 
+/// Held by every test: the adapter is shared, and on lavapipe's two CPU
+/// threads concurrent tests would distort the printed timings.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn ctx() -> &'static GpuContext {
     static CTX: OnceLock<GpuContext> = OnceLock::new();
     CTX.get_or_init(|| {
@@ -53,10 +60,14 @@ fn nh(n: usize) -> usize {
 
 impl Setup {
     fn new(n: usize) -> Setup {
+        Setup::with_grid_limit(n, u32::MAX)
+    }
+
+    fn with_grid_limit(n: usize, limit: u32) -> Setup {
         let real_in = std::array::from_fn(|_| storage(n * n * n * 4, "real_in"));
         let spectrum = std::array::from_fn(|_| storage(nh(n) * n * n * 8, "spectrum"));
         let real_out = std::array::from_fn(|_| storage(n * n * n * 4, "real_out"));
-        let fft = StockhamFft::new(
+        let fft = StockhamFft::with_grid_limit(
             ctx(),
             n,
             FftBuffers {
@@ -64,8 +75,9 @@ impl Setup {
                 spectrum: [&spectrum[0], &spectrum[1], &spectrum[2]],
                 real_out: [&real_out[0], &real_out[1], &real_out[2]],
             },
+            limit,
         )
-        .expect("StockhamFft::new");
+        .expect("StockhamFft::with_grid_limit");
         Setup {
             real_in,
             spectrum,
@@ -223,8 +235,9 @@ fn inverse_error(n: usize) -> f64 {
 
 #[test]
 fn forward_matches_rustfft() {
-    // Measured on lavapipe: 8: 1.04e-7, 16: 1.56e-7, 32: 2.05e-7, 64: 1.91e-7.
-    for (n, tol) in [(8, 1e-6), (16, 1.5e-6), (32, 2e-6), (64, 2e-6)] {
+    let _serial = serial();
+    // Measured on lavapipe: 8: 1.22e-7, 16: 1.61e-7, 32: 2.04e-7, 64: 2.01e-7.
+    for (n, tol) in [(8, 1.2e-6), (16, 1.6e-6), (32, 2e-6), (64, 2e-6)] {
         let e = forward_error(n);
         assert!(e < tol, "N = {n}: forward error {e:.3e} >= {tol:.1e}");
     }
@@ -232,8 +245,9 @@ fn forward_matches_rustfft() {
 
 #[test]
 fn inverse_matches_rustfft() {
-    // Measured on lavapipe: 8: 1.19e-7, 16: 1.37e-7, 32: 1.69e-7.
-    for (n, tol) in [(8, 1.2e-6), (16, 1.4e-6), (32, 1.7e-6)] {
+    let _serial = serial();
+    // Measured on lavapipe: 8: 1.22e-7, 16: 1.42e-7, 32: 2.03e-7.
+    for (n, tol) in [(8, 1.2e-6), (16, 1.4e-6), (32, 2e-6)] {
         let e = inverse_error(n);
         assert!(e < tol, "N = {n}: inverse error {e:.3e} >= {tol:.1e}");
     }
@@ -241,8 +255,9 @@ fn inverse_matches_rustfft() {
 
 #[test]
 fn round_trip_is_n_cubed_times_identity() {
-    // Measured on lavapipe: 8: 2.53e-7, 16: 3.98e-7, 32: 5.69e-7.
-    for (n, tol) in [(8, 2.5e-6), (16, 4e-6), (32, 6e-6)] {
+    let _serial = serial();
+    // Measured on lavapipe: 8: 3.19e-7, 16: 5.34e-7, 32: 6.12e-7.
+    for (n, tol) in [(8, 3e-6), (16, 5e-6), (32, 6e-6)] {
         let s = Setup::new(n);
         let xs: Vec<Vec<f64>> = (0..3).map(|c| random(n * n * n, 7 + c as u64)).collect();
         for (c, x) in xs.iter().enumerate() {
@@ -270,6 +285,7 @@ fn round_trip_is_n_cubed_times_identity() {
 /// sin gives -i N³/2 there under e^{-2πi}.
 #[test]
 fn single_mode_gives_single_spike() {
+    let _serial = serial();
     let n = 16;
     let s = Setup::new(n);
     let (a, b, c) = (3usize, 5usize, 14usize);
@@ -315,6 +331,7 @@ fn single_mode_gives_single_spike() {
 
 #[test]
 fn rejects_unsupported_sizes() {
+    let _serial = serial();
     let dummy = storage(16, "dummy");
     let bufs = || FftBuffers {
         real_in: [&dummy; 3],
@@ -339,6 +356,7 @@ fn rejects_unsupported_sizes() {
 /// asserted).
 #[test]
 fn timing_forward_inverse() {
+    let _serial = serial();
     let c = ctx();
     if !c.timestamps {
         println!(
@@ -393,5 +411,45 @@ fn timing_forward_inverse() {
             "N = {n} on {}: 3 forward {:.3} ms, 3 inverse {:.3} ms, forward+inverse {:.3} ms (best of 3)",
             c.summary.name, best[0], best[1], best[2]
         );
+    }
+}
+
+/// A 2D workgroup grid (forced by a tiny per-dimension limit) gives the
+/// same bits as the 1D grid, and repeated runs are bitwise identical.
+#[test]
+fn two_d_grid_and_determinism() {
+    let _serial = serial();
+    let n = 16;
+    let x = random(n * n * n, 5);
+    let run = |limit: u32| {
+        let s = Setup::with_grid_limit(n, limit);
+        s.write_real(0, &x);
+        s.run(true);
+        let spec: Vec<f32> = read(&s.spectrum[0]);
+        s.run(false);
+        (spec, read::<f32>(&s.real_out[0]))
+    };
+    let reference = run(u32::MAX);
+    assert_eq!(run(u32::MAX), reference, "two runs differ");
+    // 1D workgroup counts here: x 4, y and z 5; limit 2 gives 2 x 2 and
+    // 2 x 3 grids, limit 3 gives 2 x 2 and 3 x 2 (one masked workgroup).
+    for limit in [2, 3] {
+        assert_eq!(run(limit), reference, "grid limit {limit} differs");
+    }
+}
+
+/// N = 128 and 256 (radix 8-8-2 and 8-8-4 lines, batches of 4 strided
+/// lines): too slow for every CI run on lavapipe; run with `--ignored`.
+#[test]
+#[ignore]
+fn larger_sizes() {
+    let _serial = serial();
+    // Measured on lavapipe: forward 128: 2.12e-7, 256: 2.15e-7;
+    // inverse 128: 2.09e-7, 256: 2.24e-7.
+    for n in [128, 256] {
+        let e = forward_error(n);
+        assert!(e < 3e-6, "N = {n}: forward error {e:.3e}");
+        let e = inverse_error(n);
+        assert!(e < 3e-6, "N = {n}: inverse error {e:.3e}");
     }
 }
