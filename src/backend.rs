@@ -62,13 +62,32 @@ pub trait FluidBackend {
         Vec::new()
     }
 
+    /// uⁿ on the host (for checkpoints and field output).
+    fn download_velocity(&self) -> anyhow::Result<crate::fluid::VectorField>;
+
+    /// Replace uⁿ (resuming from a checkpoint).
+    fn upload_velocity(&mut self, v: &crate::fluid::VectorField) -> anyhow::Result<()>;
+
+    /// The precision the grid is held in; a checkpoint stores exactly that.
+    fn precision(&self) -> Precision;
+
     /// Bytes of grid memory one step must read and write, each field once per
     /// pass (DESIGN.md §4): the floor that bandwidth sets on a step.
     fn bytes_per_step(&self) -> u64;
 }
 
+/// Floating-point precision of a backend's grid fields.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    F32,
+    F64,
+}
+
 /// Which backend a run asks for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum BackendKind {
     /// A hardware GPU when there is one, else the CPU backend.

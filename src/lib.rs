@@ -7,8 +7,10 @@
 
 pub mod backend;
 pub mod bench;
+pub mod checkpoint;
 pub mod fluid;
 pub mod gpu;
+pub mod observers;
 pub mod output;
 pub mod rod;
 pub mod scene;

@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Instant, SystemTime};
 
 #[derive(Parser)]
@@ -48,6 +49,16 @@ enum Command {
         /// Write into a non-empty output directory.
         #[arg(long)]
         force: bool,
+    },
+    /// Continue a stopped run (Ctrl-C, kill, crash) from its newest checkpoint.
+    Resume {
+        /// The run directory.
+        dir: PathBuf,
+        /// Backend for the continuation (default: the one the run used).
+        #[arg(long, value_enum)]
+        backend: Option<BackendKind>,
+        #[command(flatten)]
+        gpu: GpuArgs,
     },
     /// List the built-in scenes.
     Scenes,
@@ -105,6 +116,7 @@ fn main() -> ExitCode {
             steps,
             force,
         } => run(&scene, out, backend, &gpu.options(), end, steps, force),
+        Command::Resume { dir, backend, gpu } => resume(&dir, backend, &gpu.options()),
         Command::Scenes => {
             scenes();
             Ok(())
@@ -218,41 +230,102 @@ fn run(
     let backend_name = fluid.describe();
     let mut dir = RunDir::create(&out, force)?;
     let mut sim = Simulation::new(&scene, fluid);
+    sim.scene_key = key.clone();
     let mut info = RunInfo {
         ibrod_version: env!("CARGO_PKG_VERSION").into(),
         scene_key: key.clone(),
         scene: sim.scene.clone(),
+        backend_kind: backend,
         backend: backend_name.clone(),
         started: humantime::format_rfc3339_seconds(started).to_string(),
         finished: None,
         status: "running".into(),
-        steps_requested: steps,
+        end_step: steps,
         steps_done: 0,
         time_reached: 0.0,
         wall_seconds: 0.0,
         steps_per_second: 0.0,
         warnings: scene.warnings(),
+        initial_length: None,
         length_drift: None,
+        resumed_at: Vec::new(),
     };
     println!(
         "ibrod: scene '{key}' ({}), {steps} steps on {backend_name}",
         scene.name
     );
     println!("ibrod: writing to {}", out.display());
+    drive(&mut sim, &mut dir, &mut info, steps)
+}
 
+/// Continue a stopped run from its newest intact checkpoint, appending to
+/// the same outputs.
+fn resume(run_dir: &std::path::Path, backend: Option<BackendKind>, gpu: &GpuOptions) -> Result<()> {
+    let json = run_dir.join("run.json");
+    let text = std::fs::read_to_string(&json).map_err(|e| {
+        anyhow::anyhow!(
+            "{} is not a run directory (cannot read run.json: {e})",
+            run_dir.display()
+        )
+    })?;
+    let mut info: RunInfo = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: not a run.json of this ibrod: {e}", json.display()))?;
+    let (ck, notes) = ibrod::checkpoint::read_newest(run_dir)?;
+    for n in notes {
+        eprintln!("warning: {n}");
+    }
+    let kind = backend.unwrap_or(info.backend_kind);
+    let fluid = ibrod::backend::create(kind, &ck.header.scene, gpu)?;
+    let precision = fluid.precision();
+    if precision != ck.header.precision {
+        eprintln!(
+            "warning: the checkpoint holds {:?} fields and the {} backend {:?}; the continuation is not bitwise \
+             identical to an uninterrupted run",
+            ck.header.precision,
+            fluid.describe(),
+            precision
+        );
+    }
+    let step = ck.header.step;
+    let mut sim = Simulation::from_checkpoint(ck, fluid)?;
+    let mut dir = RunDir::resume(run_dir, step)?;
+    info.backend = sim.backend.describe();
+    info.resumed_at.push(step);
+    println!(
+        "ibrod: resuming '{}' at step {step} (t = {} s) to step {} on {}",
+        info.scene_key,
+        sim.time(),
+        info.end_step,
+        info.backend
+    );
+    let end = info.end_step;
+    drive(&mut sim, &mut dir, &mut info, end)
+}
+
+/// Set by Ctrl-C; the time loop checkpoints and stops when it sees it.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// The time loop with a progress bar (or log lines) and Ctrl-C handling.
+fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u64) -> Result<()> {
+    // A second Ctrl-C while the checkpoint is written exits at once.
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    let first = sim.step;
     let interactive = std::io::stderr().is_terminal();
-    let bar = if interactive {
-        let b = ProgressBar::new(steps);
+    let bar = interactive.then(|| {
+        let b = ProgressBar::new(end_step);
+        b.set_position(first);
         b.set_style(
             ProgressStyle::with_template(
                 "{bar:30} {pos}/{len} steps  t = {msg} s  {per_sec}  ETA {eta}",
             )
             .expect("valid template"),
         );
-        Some(b)
-    } else {
-        None
-    };
+        b
+    });
     let t0 = Instant::now();
     let mut last_log = Instant::now();
     let mut report = |p: &Progress| {
@@ -261,7 +334,7 @@ fn run(
             b.set_message(format!("{:.2}", p.time));
         } else if last_log.elapsed().as_secs_f64() >= 10.0 || p.step == p.steps {
             last_log = Instant::now();
-            let rate = p.step as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+            let rate = (p.step - first) as f64 / t0.elapsed().as_secs_f64().max(1e-9);
             let eta = (p.steps - p.step) as f64 / rate.max(1e-9);
             eprintln!(
                 "step {}/{}  t = {:.3} s  {rate:.1} steps/s  ETA {eta:.0} s",
@@ -269,20 +342,25 @@ fn run(
             );
         }
     };
-    let result = ibrod::sim::run(&mut sim, &mut dir, &mut info, steps, &mut report);
+    let mut observers = ibrod::observers::for_scene(sim)?;
+    let result = ibrod::sim::run(sim, dir, info, end_step, &mut observers, &STOP, &mut report);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let drift = info.length_drift.unwrap_or(0.0) * 100.0;
     println!(
-        "ibrod: {} steps to t = {:.4} s in {:.1} s ({:.1} steps/s); rod length changed by {drift:+.3}%",
+        "ibrod: at step {} (t = {:.4} s) after {:.1} s ({:.1} steps/s); rod length changed by {drift:+.3}%",
         info.steps_done, info.time_reached, info.wall_seconds, info.steps_per_second
     );
-    println!("ibrod: outputs in {}", out.display());
-    if result.is_err() {
+    println!("ibrod: outputs in {}", dir.path.display());
+    if let Err(e) = &result {
+        if e.is::<ibrod::sim::Interrupted>() {
+            eprintln!("ibrod: {e:#}");
+            std::process::exit(130);
+        }
         eprintln!(
             "ibrod: every output up to the stop was written to {}",
-            out.display()
+            dir.path.display()
         );
     }
     result

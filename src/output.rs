@@ -91,6 +91,41 @@ impl RunDir {
         })
     }
 
+    /// Reopen a run directory to continue from `step`: diagnostics rows of
+    /// later steps (written after the checkpoint, before the stop) are
+    /// dropped so the resumed run appends without duplicates or gaps.
+    pub fn resume(path: &Path, step: u64) -> Result<RunDir> {
+        let csv = path.join("diagnostics.csv");
+        let text =
+            fs::read_to_string(&csv).with_context(|| format!("cannot read {}", csv.display()))?;
+        let mut kept = String::new();
+        for (i, line) in text.lines().enumerate() {
+            let keep = if i == 0 {
+                if line != DIAGNOSTICS_HEADER {
+                    anyhow::bail!("{}: unexpected header '{line}'", csv.display());
+                }
+                true
+            } else {
+                // A torn last line (killed mid-write) does not parse: drop it.
+                matches!(line.split(',').next().and_then(|v| v.parse::<u64>().ok()), Some(s) if s <= step)
+                    && line.split(',').count() == DIAGNOSTICS_HEADER.split(',').count()
+            };
+            if keep {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+        }
+        let tmp = path.join("diagnostics.csv.tmp");
+        fs::write(&tmp, kept)?;
+        fs::rename(&tmp, &csv)?;
+        fs::create_dir_all(path.join("rod"))?;
+        let file = fs::OpenOptions::new().append(true).open(&csv)?;
+        Ok(RunDir {
+            path: path.to_path_buf(),
+            diagnostics: BufWriter::new(file),
+        })
+    }
+
     pub fn write_diagnostics(&mut self, d: &Diagnostics) -> Result<()> {
         writeln!(self.diagnostics, "{}", d.csv_row())?;
         self.diagnostics
@@ -103,7 +138,15 @@ impl RunDir {
         self.path.join("rod").join(format!("{step:08}.csv"))
     }
 
-    pub fn write_rod(&self, step: u64, rod: &Rod) -> Result<()> {
+    /// Rod snapshot at `step`; `velocity` (U, W of the step) goes into the
+    /// ParaView file when there is one.
+    pub fn write_rod(
+        &self,
+        step: u64,
+        rod: &Rod,
+        velocity: Option<&crate::backend::RodVelocity>,
+    ) -> Result<()> {
+        let _ = velocity;
         let path = self.rod_snapshot_path(step);
         write_rod_csv(&path, rod).with_context(|| format!("cannot write {}", path.display()))
     }

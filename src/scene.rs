@@ -94,6 +94,22 @@ pub struct Output {
     /// Steps between rod snapshots; 0 writes none.
     #[serde(default = "default_rod_every")]
     pub rod_every: u64,
+    /// Steps between rendered PNG frames; 0 (default) renders none.
+    #[serde(default)]
+    pub frames_every: u64,
+    /// Frame size in pixels, [width, height].
+    #[serde(default = "default_frame_size")]
+    pub frame_size: [u32; 2],
+    /// Fluid markers seeded near the rod and advected with the
+    /// interpolated velocity; 0 (default) for none.
+    #[serde(default)]
+    pub tracers: usize,
+    /// Steps between fluid velocity/vorticity snapshots (.vti); 0: none.
+    #[serde(default)]
+    pub fields_every: u64,
+    /// Steps between checkpoints (the last two are kept); 0: none.
+    #[serde(default)]
+    pub checkpoint_every: u64,
 }
 
 fn default_diagnostics_every() -> u64 {
@@ -102,12 +118,20 @@ fn default_diagnostics_every() -> u64 {
 fn default_rod_every() -> u64 {
     100
 }
+fn default_frame_size() -> [u32; 2] {
+    [1280, 640]
+}
 
 impl Default for Output {
     fn default() -> Self {
         Output {
             diagnostics_every: default_diagnostics_every(),
             rod_every: default_rod_every(),
+            frames_every: 0,
+            frame_size: default_frame_size(),
+            tracers: 0,
+            fields_every: 0,
+            checkpoint_every: 0,
         }
     }
 }
@@ -239,6 +263,16 @@ impl Scene {
             p.push(format!(
                 "time.end = {}: must be at least time.dt = {}",
                 self.time.end, self.time.dt
+            ));
+        }
+        let [fw, fh] = self.output.frame_size;
+        if !((16..=8192).contains(&fw) && (16..=8192).contains(&fh)) {
+            p.push(format!("output.frame_size = [{fw}, {fh}]: width and height must each be in 16..=8192 pixels"));
+        }
+        if self.output.tracers > 100_000 {
+            p.push(format!(
+                "output.tracers = {}: must be at most 100000",
+                self.output.tracers
             ));
         }
         if self.output.diagnostics_every == 0 {

@@ -1,12 +1,16 @@
 //! The time loop: rod loads (CPU) → fluid backend → rod update, and the
-//! observers that write what the scene asks for.
+//! observers that write what the scene asks for (diagnostics, snapshots,
+//! frames, fields, checkpoints), each only when the scene asks.
 
 use crate::backend::{FluidBackend, RodCoupling, RodVelocity};
+use crate::checkpoint::{self, Checkpoint, Header};
 use crate::output::{Diagnostics, RunDir};
 use crate::rod::{Loads, Rod, topology};
 use crate::scene::Scene;
 use anyhow::Result;
-use serde::Serialize;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Why a run stopped before its end.
@@ -18,18 +22,38 @@ pub struct Blowup {
     pub what: String,
 }
 
+/// The user interrupted the run (Ctrl-C); a checkpoint was written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "interrupted at step {step} (t = {time} s); a checkpoint was written: continue with `ibrod resume {dir}`"
+)]
+pub struct Interrupted {
+    pub step: u64,
+    pub time: f64,
+    pub dir: String,
+}
+
+/// Samples of tracer trails kept for drawing (oldest dropped first).
+pub const TRAIL_LEN: usize = 40;
+
 pub struct Simulation {
     pub scene: Scene,
+    pub scene_key: String,
     pub rod: Rod,
     /// Physical δ width c of the rod.
     pub delta_width: f64,
     pub backend: Box<dyn FluidBackend>,
     /// Steps taken so far; the state is at time `step · Δt`.
     pub step: u64,
+    /// Fluid markers, advected with the interpolated velocity.
+    pub tracers: Vec<DVec3>,
+    /// Recent tracer positions, oldest first, for fading trails.
+    pub trails: Vec<Vec<DVec3>>,
+    /// U, W of the rod from the last step (for snapshots).
+    pub last_velocity: RodVelocity,
     loads: Loads,
     velocity: Vec<RodVelocity>,
-    /// max |U_k| of the last step (for the per-step CFL check).
-    last_rod_speed: f64,
+    tracer_zero: Vec<DVec3>,
 }
 
 impl Simulation {
@@ -38,16 +62,95 @@ impl Simulation {
         let scene = scene.resolved();
         let (ring, material, delta_width) = scene.rod_setup(0);
         let rod = ring.build(material);
-        Simulation {
+        let tracers = seed_tracers(&rod, delta_width, scene.output.tracers);
+        Simulation::assemble(
             scene,
+            String::new(),
             rod,
             delta_width,
             backend,
-            step: 0,
+            0,
+            tracers,
+            None,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        scene: Scene,
+        scene_key: String,
+        rod: Rod,
+        delta_width: f64,
+        backend: Box<dyn FluidBackend>,
+        step: u64,
+        tracers: Vec<DVec3>,
+        trails: Option<Vec<Vec<DVec3>>>,
+    ) -> Simulation {
+        let n = tracers.len();
+        let trails = trails.unwrap_or_else(|| tracers.iter().map(|p| vec![*p]).collect());
+        Simulation {
+            scene,
+            scene_key,
+            rod,
+            delta_width,
+            backend,
+            step,
+            tracers,
+            trails,
+            last_velocity: RodVelocity::default(),
             loads: Loads::default(),
             velocity: Vec::new(),
-            last_rod_speed: 0.0,
+            tracer_zero: vec![DVec3::ZERO; n],
         }
+    }
+
+    /// Continue from a checkpoint on `backend` (which gets the saved uⁿ).
+    pub fn from_checkpoint(
+        ck: Checkpoint,
+        mut backend: Box<dyn FluidBackend>,
+    ) -> Result<Simulation> {
+        let scene = ck.header.scene.resolved();
+        let (ring, material, delta_width) = scene.rod_setup(0);
+        anyhow::ensure!(
+            ck.x.len() == ring.points,
+            "checkpoint has {} rod points but the scene has {}",
+            ck.x.len(),
+            ring.points
+        );
+        backend.upload_velocity(&ck.velocity)?;
+        let mut rod = ring.build(material);
+        rod.x = ck.x;
+        rod.triad = ck.triad;
+        Ok(Simulation::assemble(
+            scene,
+            ck.header.scene_key,
+            rod,
+            delta_width,
+            backend,
+            ck.header.step,
+            ck.tracers,
+            Some(ck.trails),
+        ))
+    }
+
+    /// Everything the next step needs.
+    pub fn checkpoint(&self) -> Result<Checkpoint> {
+        Ok(Checkpoint {
+            header: Header {
+                step: self.step,
+                scene_key: self.scene_key.clone(),
+                scene: self.scene.clone(),
+                precision: self.backend.precision(),
+                cells: self.scene.domain.cells,
+                points: self.rod.points(),
+                tracers: self.tracers.len(),
+            },
+            x: self.rod.x.clone(),
+            triad: self.rod.triad.clone(),
+            velocity: self.backend.download_velocity()?,
+            tracers: self.tracers.clone(),
+            trails: self.trails.clone(),
+        })
     }
 
     pub fn time(&self) -> f64 {
@@ -61,17 +164,32 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), Blowup> {
         let dt = self.scene.time.dt;
         self.rod.loads_into(&mut self.loads);
-        let coupling = RodCoupling {
+        let rod = RodCoupling {
             positions: &self.rod.x,
             force: &self.loads.force,
             torque: &self.loads.torque,
             ds: self.rod.ds,
             delta_width: self.delta_width,
         };
+        // Tracers ride along as a load-free "rod": they spread nothing and
+        // get the same interpolated velocity a rod point would.
+        let tracers = RodCoupling {
+            positions: &self.tracers,
+            force: &self.tracer_zero,
+            torque: &self.tracer_zero,
+            ds: self.rod.ds,
+            delta_width: self.delta_width,
+        };
         let step = self.step + 1;
         let time = step as f64 * dt;
+        let couplings = [rod, tracers];
+        let couplings = if self.tracers.is_empty() {
+            &couplings[..1]
+        } else {
+            &couplings[..]
+        };
         self.backend
-            .step(&[coupling], &mut self.velocity)
+            .step(couplings, &mut self.velocity)
             .map_err(|e| Blowup {
                 step,
                 time,
@@ -92,8 +210,13 @@ impl Simulation {
             speed = speed.max(u.length());
         }
         self.rod.advance(&v.u, &v.w, dt);
+        if let Some(t) = self.velocity.get(1) {
+            for (p, u) in self.tracers.iter_mut().zip(&t.u) {
+                *p += dt * *u;
+            }
+        }
+        std::mem::swap(&mut self.last_velocity, &mut self.velocity[0]);
         self.step = step;
-        self.last_rod_speed = speed;
         let cfl = speed * dt / self.scene.grid().h();
         if cfl > 1.0 {
             return Err(Blowup {
@@ -107,6 +230,16 @@ impl Simulation {
             });
         }
         Ok(())
+    }
+
+    /// Append the tracers' positions to their trails.
+    pub fn sample_trails(&mut self) {
+        for (t, p) in self.trails.iter_mut().zip(&self.tracers) {
+            if t.len() == TRAIL_LEN {
+                t.remove(0);
+            }
+            t.push(*p);
+        }
     }
 
     /// The diagnostics of DESIGN.md §1 for the current state.
@@ -137,25 +270,59 @@ impl Simulation {
     }
 }
 
+/// Tracers start at random points in a shell 1c–3c around random rod
+/// points (deterministic: the same scene seeds the same markers).
+fn seed_tracers(rod: &Rod, c: f64, count: usize) -> Vec<DVec3> {
+    let mut state: u64 = 0x1B0D_5EED;
+    let mut next = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..count)
+        .map(|_| {
+            let k = ((next() * rod.x.len() as f64) as usize).min(rod.x.len() - 1);
+            let dir = loop {
+                let d = DVec3::new(2.0 * next() - 1.0, 2.0 * next() - 1.0, 2.0 * next() - 1.0);
+                let l = d.length();
+                if l > 1e-3 && l <= 1.0 {
+                    break d / l;
+                }
+            };
+            rod.x[k] + dir * c * (1.0 + 2.0 * next())
+        })
+        .collect()
+}
+
 /// run.json.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunInfo {
     pub ibrod_version: String,
     pub scene_key: String,
     pub scene: Scene,
+    pub backend_kind: crate::backend::BackendKind,
     pub backend: String,
     pub started: String,
     pub finished: Option<String>,
-    /// "running", "completed" or "stopped: <reason>".
+    /// "running", "completed", "interrupted: …" or "stopped: <reason>".
     pub status: String,
-    pub steps_requested: u64,
+    /// The step the run is to reach.
+    pub end_step: u64,
     pub steps_done: u64,
     pub time_reached: f64,
+    /// Wall time of this invocation (a resumed run counts from its resume).
     pub wall_seconds: f64,
     pub steps_per_second: f64,
     pub warnings: Vec<String>,
-    /// (L_end − L_0) / L_0 of the rod length, the paper keeps it under 2%.
+    /// Rod length at step 0.
+    pub initial_length: Option<f64>,
+    /// (L_end − L_0) / L_0 of the rod length; the paper keeps it under 2%.
     pub length_drift: Option<f64>,
+    /// Steps at which the run was resumed from a checkpoint.
+    #[serde(default)]
+    pub resumed_at: Vec<u64>,
 }
 
 /// Progress as the loop reports it.
@@ -165,40 +332,71 @@ pub struct Progress {
     pub time: f64,
 }
 
-/// Run `sim` for `steps` steps, writing diagnostics and snapshots into
-/// `dir`. run.json is written at the start and rewritten at the end, also
-/// when the run stops early; then the error is returned.
+/// What the loop calls besides the built-in writers (frames, fields): each
+/// gets the simulation after the steps the scene asks for.
+pub trait Observer {
+    /// Called at step 0 of a fresh run and after every step.
+    fn observe(&mut self, sim: &Simulation, dir: &RunDir) -> Result<()>;
+}
+
+/// Run `sim` until step `end_step`, writing diagnostics, snapshots and
+/// checkpoints into `dir`. run.json is written at the start and rewritten
+/// at the end, also when the run stops early; then the error is returned.
+/// `stop` is polled every step (Ctrl-C): when set, a checkpoint is written
+/// and the run ends with [`Interrupted`].
 pub fn run(
     sim: &mut Simulation,
     dir: &mut RunDir,
     info: &mut RunInfo,
-    steps: u64,
+    end_step: u64,
+    observers: &mut [Box<dyn Observer>],
+    stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<()> {
     let out = sim.scene.output;
     let start = Instant::now();
-    info.steps_requested = steps;
+    let first_step = sim.step;
+    info.end_step = end_step;
+    info.status = "running".into();
     dir.write_run_json(info)?;
-    let first = sim.diagnostics();
-    let length0 = first.length;
-    dir.write_diagnostics(&first)?;
-    if out.rod_every > 0 {
-        dir.write_rod(sim.step, &sim.rod)?;
+    if sim.step == 0 {
+        let first = sim.diagnostics();
+        info.initial_length = Some(first.length);
+        dir.write_diagnostics(&first)?;
+        if out.rod_every > 0 {
+            dir.write_rod(sim.step, &sim.rod, None)?;
+        }
+        for o in observers.iter_mut() {
+            o.observe(sim, dir)?;
+        }
     }
+    let trail_every = (out.frames_every / 4).max(1);
     let mut result = Ok(());
-    let end_step = sim.step + steps;
     while sim.step < end_step {
+        if stop.load(Ordering::SeqCst) {
+            let path = checkpoint::write(&dir.path, &sim.checkpoint()?)?;
+            eprintln!("ibrod: wrote {}", path.display());
+            result = Err(anyhow::Error::new(Interrupted {
+                step: sim.step,
+                time: sim.time(),
+                dir: dir.path.display().to_string(),
+            }));
+            break;
+        }
         if let Err(e) = sim.step() {
             // The failing state is what the user needs to see: record it.
             let d = sim.diagnostics();
             dir.write_diagnostics(&d)?;
             if out.rod_every > 0 {
-                dir.write_rod(sim.step, &sim.rod)?;
+                dir.write_rod(sim.step, &sim.rod, Some(&sim.last_velocity))?;
             }
             result = Err(anyhow::Error::new(e));
             break;
         }
         let last = sim.step == end_step;
+        if !sim.tracers.is_empty() && sim.step % trail_every == 0 {
+            sim.sample_trails();
+        }
         if sim.step % out.diagnostics_every == 0 || last {
             let d = sim.diagnostics();
             dir.write_diagnostics(&d)?;
@@ -223,7 +421,13 @@ pub fn run(
             }
         }
         if out.rod_every > 0 && (sim.step % out.rod_every == 0 || last) {
-            dir.write_rod(sim.step, &sim.rod)?;
+            dir.write_rod(sim.step, &sim.rod, Some(&sim.last_velocity))?;
+        }
+        for o in observers.iter_mut() {
+            o.observe(sim, dir)?;
+        }
+        if out.checkpoint_every > 0 && sim.step % out.checkpoint_every == 0 {
+            checkpoint::write(&dir.path, &sim.checkpoint()?)?;
         }
         progress(&Progress {
             step: sim.step,
@@ -232,16 +436,17 @@ pub fn run(
         });
     }
     let wall = start.elapsed().as_secs_f64();
-    let done = sim.step - (end_step - steps);
+    let done = sim.step - first_step;
     info.finished =
         Some(humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string());
-    info.steps_done = done;
+    info.steps_done = sim.step;
     info.time_reached = sim.time();
     info.wall_seconds = wall;
     info.steps_per_second = if wall > 0.0 { done as f64 / wall } else { 0.0 };
-    info.length_drift = Some((sim.rod.length() - length0) / length0);
+    info.length_drift = info.initial_length.map(|l0| (sim.rod.length() - l0) / l0);
     info.status = match &result {
         Ok(()) => "completed".into(),
+        Err(e) if e.is::<Interrupted>() => format!("interrupted: {e:#}"),
         Err(e) => format!("stopped: {e:#}"),
     };
     dir.write_run_json(info)?;

@@ -97,6 +97,18 @@ impl FluidBackend for CpuFluid {
         Ok(())
     }
 
+    fn download_velocity(&self) -> anyhow::Result<VectorField> {
+        Ok(self.u.clone())
+    }
+
+    fn upload_velocity(&mut self, v: &VectorField) -> anyhow::Result<()> {
+        self.set_velocity(v.clone())
+    }
+
+    fn precision(&self) -> crate::backend::Precision {
+        crate::backend::Precision::F64
+    }
+
     fn bytes_per_step(&self) -> u64 {
         let n = self.params.grid.n as u64;
         let n3 = n * n * n;

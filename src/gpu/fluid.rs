@@ -536,6 +536,18 @@ impl FluidBackend for GpuFluid {
         self.last_phases.ms.clone()
     }
 
+    fn download_velocity(&self) -> Result<VectorField> {
+        self.velocity()
+    }
+
+    fn upload_velocity(&mut self, v: &VectorField) -> Result<()> {
+        self.set_velocity(v)
+    }
+
+    fn precision(&self) -> crate::backend::Precision {
+        crate::backend::Precision::F32
+    }
+
     fn bytes_per_step(&self) -> u64 {
         let n = self.params.grid.n as u64;
         let n3 = n * n * n;
