@@ -6,5 +6,6 @@ pub mod context;
 pub mod fft;
 pub mod fluid;
 pub mod kernels;
+pub mod vkfft;
 
 pub use context::{AdapterSummary, GpuContext};
