@@ -403,3 +403,34 @@ fn timing_32_from_timestamps() {
         fft.passes_per_component(false)
     );
 }
+
+/// Mixed-radix (12 = 2²·3) and prime (17, vkfft-rs's Rader/Bluestein paths)
+/// grids also run; the simulator does not require powers of two.
+#[test]
+fn non_power_of_two_sizes() {
+    for n in [12, 17] {
+        let s = Setup::new(n);
+        let fft = s.fft();
+        let mut rng = Rng(300 + n as u64);
+        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.field(n));
+        for (c, xc) in x.iter().enumerate() {
+            s.upload_real(c, xc);
+        }
+        s.run(&fft, true, false);
+        for (c, xc) in x.iter().enumerate() {
+            let err = rel_err_c(&s.spectrum(c), &half_spectrum(n, xc));
+            println!("forward N={n} component {c}: max rel err {err:.2e}");
+            // Measured on lavapipe: ≤ 2.6e-7 (N = 17).
+            assert!(err < 3e-6, "forward N={n} c={c}: rel err {err:e}");
+        }
+        s.run(&fft, false, true);
+        let n3 = (n * n * n) as f64;
+        for (c, xc) in x.iter().enumerate() {
+            let want: Vec<f64> = xc.iter().map(|a| a * n3).collect();
+            let err = rel_err_r(&s.real_out(c), &want);
+            println!("round trip N={n} component {c}: max rel err {err:.2e}");
+            // Measured on lavapipe: ≤ 7.5e-7 (N = 17).
+            assert!(err < 8e-6, "round trip N={n} c={c}: rel err {err:e}");
+        }
+    }
+}

@@ -27,6 +27,12 @@
 //!   keeps vkfft-rs's R2C/C2R kernels (a hand-written C2C route would need
 //!   the same pack plus our own Hermitian compaction).
 //! - The inverse is planned unnormalised: inverse(forward(x)) = N³ x.
+//! - Lookup tables (FFT-Rader at prime lengths such as 17 and 31) are
+//!   uploaded once in `new`; scratch buffers are shared by both directions
+//!   and all three components, which run one after another.
+//!
+//! Checked on lavapipe against an f64 DFT (tests/gpu_vkfft.rs): N = 8, 12,
+//! 16, 17, 32 in the suite; 2–128 including odd and prime N once by hand.
 //!
 //! Limits: vkfft-rs 0.1.2 dispatches one workgroup per batch along x and
 //! does not fold large batch counts into y/z, so at N = 256 its first pass
