@@ -57,6 +57,11 @@ pub trait FluidBackend {
         anyhow::bail!("this backend has no per-phase timers")
     }
 
+    /// The GPU FFT in use, if any ("stockham", "vkfft").
+    fn fft(&self) -> Option<&'static str> {
+        None
+    }
+
     /// (phase, ms) of the last step, when profiling.
     fn phase_times(&self) -> Vec<(String, f64)> {
         Vec::new()

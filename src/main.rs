@@ -237,6 +237,7 @@ fn run(
         scene: sim.scene.clone(),
         backend_kind: backend,
         backend: backend_name.clone(),
+        fft: sim.backend.fft().map(str::to_string),
         started: humantime::format_rfc3339_seconds(started).to_string(),
         finished: None,
         status: "running".into(),
@@ -275,7 +276,17 @@ fn resume(run_dir: &std::path::Path, backend: Option<BackendKind>, gpu: &GpuOpti
         eprintln!("warning: {n}");
     }
     let kind = backend.unwrap_or(info.backend_kind);
-    let fluid = ibrod::backend::create(kind, &ck.header.scene, gpu)?;
+    // Keep the FFT the run started with unless told otherwise: another FFT
+    // rounds differently and the continuation would not be bitwise the same.
+    let mut gpu = gpu.clone();
+    if gpu.fft == FftKind::Auto {
+        match info.fft.as_deref() {
+            Some("stockham") => gpu.fft = FftKind::Stockham,
+            Some("vkfft") => gpu.fft = FftKind::Vkfft,
+            _ => {}
+        }
+    }
+    let fluid = ibrod::backend::create(kind, &ck.header.scene, &gpu)?;
     let precision = fluid.precision();
     if precision != ck.header.precision {
         eprintln!(

@@ -304,6 +304,9 @@ pub struct RunInfo {
     pub scene: Scene,
     pub backend_kind: crate::backend::BackendKind,
     pub backend: String,
+    /// The GPU FFT the run used; a resume with `--fft auto` keeps it.
+    #[serde(default)]
+    pub fft: Option<String>,
     pub started: String,
     pub finished: Option<String>,
     /// "running", "completed", "interrupted: …" or "stopped: <reason>".

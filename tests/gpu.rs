@@ -309,6 +309,15 @@ fn ring_scene(n: usize) -> ibrod::scene::Scene {
 
 #[test]
 fn one_step_matches_cpu() {
+    one_step_matches_cpu_with(FftKind::Stockham);
+}
+
+#[test]
+fn one_step_with_vkfft_matches_cpu() {
+    one_step_matches_cpu_with(FftKind::Vkfft);
+}
+
+fn one_step_matches_cpu_with(fft: FftKind) {
     let scene = ring_scene(32);
     let (ring, material, c) = scene.rod_setup(0);
     let rod = ring.build(material);
@@ -322,7 +331,7 @@ fn one_step_matches_cpu() {
     };
     let prm = params(32);
     let mut cpu = CpuFluid::new(prm);
-    let mut g = gpu(32);
+    let mut g = GpuFluid::new(context(), prm, fft).expect("GPU backend");
     let (mut a, mut b) = (Vec::new(), Vec::new());
     for _ in 0..3 {
         cpu.step(&[coupling], &mut a).unwrap();
@@ -331,7 +340,7 @@ fn one_step_matches_cpu() {
     let eu = max_vec_diff(&a[0].u, &b[0].u) / max_vec(&a[0].u);
     let ew = max_vec_diff(&a[0].w, &b[0].w) / max_vec(&a[0].w);
     let ev = max_diff(cpu.velocity(), &g.velocity().unwrap()) / max_abs(cpu.velocity());
-    println!("3 steps at 32³: U {eu:.2e}, W {ew:.2e}, u {ev:.2e}");
+    println!("3 steps at 32³ ({fft:?}): U {eu:.2e}, W {ew:.2e}, u {ev:.2e}");
     // Measured U 1.1e-6, W 2.8e-7, u 3.4e-7 relative (f32 FFTs).
     assert!(
         eu < 1e-5 && ew < 1e-5 && ev < 1e-5,
@@ -350,7 +359,11 @@ fn one_step_matches_cpu() {
 
 fn run_quick(kind: ibrod::backend::BackendKind, steps: u64) -> ibrod::rod::Rod {
     let scene = ring_scene(32);
-    let backend = ibrod::backend::create(kind, &scene, &Default::default()).unwrap();
+    let opts = ibrod::backend::GpuOptions {
+        adapter: None,
+        fft: FftKind::Stockham,
+    };
+    let backend = ibrod::backend::create(kind, &scene, &opts).unwrap();
     let mut sim = ibrod::sim::Simulation::new(&scene, backend);
     for _ in 0..steps {
         sim.step().unwrap();

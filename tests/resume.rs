@@ -196,7 +196,7 @@ fn ctrl_c_writes_a_checkpoint_and_exits_cleanly() {
     let straight = tmp.path().join("straight");
     let out = tmp.path().join("interrupted");
     run_straight(&scene, &straight);
-    let mut child = ibrod()
+    let child = ibrod()
         .args([
             "run",
             scene.to_str().unwrap(),

@@ -532,6 +532,10 @@ impl FluidBackend for GpuFluid {
         GpuFluid::enable_profiling(self)
     }
 
+    fn fft(&self) -> Option<&'static str> {
+        Some(self.fft.name())
+    }
+
     fn phase_times(&self) -> Vec<(String, f64)> {
         self.last_phases.ms.clone()
     }
@@ -660,11 +664,47 @@ fn make_fft(
         real_out: [&bufs.u[0], &bufs.u[1], &bufs.u[2]],
     };
     match kind {
-        FftKind::Auto | FftKind::Stockham => {
-            Ok(Box::new(super::stockham::StockhamFft::new(ctx, n, fb)?))
-        }
-        FftKind::Vkfft => {
-            bail!("--fft vkfft: the VkFFT path is not built into this version; use --fft stockham")
+        FftKind::Stockham => Ok(Box::new(super::stockham::StockhamFft::new(ctx, n, fb)?)),
+        FftKind::Vkfft => Ok(Box::new(super::vkfft::VkFft::new(ctx, n, fb)?)),
+        FftKind::Auto => {
+            let stockham: Box<dyn GpuFft> =
+                Box::new(super::stockham::StockhamFft::new(ctx, n, fb)?);
+            let fb = FftBuffers {
+                real_in: [&bufs.f[0], &bufs.f[1], &bufs.f[2]],
+                spectrum: [&bufs.spec[0], &bufs.spec[1], &bufs.spec[2]],
+                real_out: [&bufs.u[0], &bufs.u[1], &bufs.u[2]],
+            };
+            // vkfft-rs cannot plan every size (N ≥ 256); then Stockham it is.
+            let Ok(vk) = super::vkfft::VkFft::new(ctx, n, fb) else {
+                return Ok(stockham);
+            };
+            let vk: Box<dyn GpuFft> = Box::new(vk);
+            let (ts, tv) = (
+                time_fft(ctx, stockham.as_ref())?,
+                time_fft(ctx, vk.as_ref())?,
+            );
+            // Our own FFT unless VkFFT is clearly faster, so near-ties do not
+            // flip the choice (and the bits of a run) from one run to the next.
+            Ok(if tv < 0.8 * ts { vk } else { stockham })
         }
     }
+}
+
+/// Median wall time of a forward + inverse round trip, after a warm-up.
+/// Runs before the fluid has any state: every buffer it touches is zero.
+fn time_fft(ctx: &GpuContext, fft: &dyn GpuFft) -> Result<f64> {
+    let mut times = Vec::new();
+    for rep in 0..4 {
+        let t = std::time::Instant::now();
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        fft.encode_forward(&mut enc, None);
+        fft.encode_inverse(&mut enc, None);
+        ctx.queue.submit([enc.finish()]);
+        ctx.wait()?;
+        if rep > 0 {
+            times.push(t.elapsed().as_secs_f64());
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times[times.len() / 2])
 }

@@ -7,5 +7,6 @@ pub mod fft;
 pub mod fluid;
 pub mod kernels;
 pub mod stockham;
+pub mod vkfft;
 
 pub use context::{AdapterSummary, GpuContext};
