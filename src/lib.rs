@@ -10,6 +10,7 @@ pub mod bench;
 pub mod fluid;
 pub mod gpu;
 pub mod output;
+pub mod render;
 pub mod rod;
 pub mod scene;
 pub mod sim;
