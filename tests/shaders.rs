@@ -1,5 +1,7 @@
-//! Every WGSL kernel parses and validates with naga; needs no adapter, so a
-//! broken shader fails here before any GPU test runs.
+//! Every WGSL file parses and validates with naga; needs no adapter, so a
+//! broken shader fails here before any GPU test runs. Compute kernels must
+//! have a compute entry point `main`; the renderer's shaders (`render_*.wgsl`)
+//! must instead have a vertex and a fragment entry point.
 
 use std::path::Path;
 
@@ -32,18 +34,34 @@ fn every_wgsl_file_validates() {
                 e.emit_to_string(&src)
             )
         });
-        assert!(
-            module
-                .entry_points
-                .iter()
-                .any(|ep| ep.name == "main" && ep.stage == naga::ShaderStage::Compute),
-            "{} has no compute entry point `main`",
-            path.display()
-        );
-        checked.push(path.file_name().unwrap().to_string_lossy().into_owned());
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let has = |stage: naga::ShaderStage| module.entry_points.iter().any(|ep| ep.stage == stage);
+        if name.starts_with("render_") {
+            assert!(
+                has(naga::ShaderStage::Vertex) && has(naga::ShaderStage::Fragment),
+                "{} is a render shader without both a vertex and a fragment entry point",
+                path.display()
+            );
+        } else {
+            assert!(
+                module
+                    .entry_points
+                    .iter()
+                    .any(|ep| ep.name == "main" && ep.stage == naga::ShaderStage::Compute),
+                "{} has no compute entry point `main`",
+                path.display()
+            );
+        }
+        checked.push(name);
     }
     checked.sort();
-    for k in ["interpolate.wgsl", "rhs.wgsl", "solve.wgsl", "spread.wgsl"] {
+    for k in [
+        "interpolate.wgsl",
+        "rhs.wgsl",
+        "solve.wgsl",
+        "spread.wgsl",
+        "render_scene.wgsl",
+    ] {
         assert!(
             checked.iter().any(|c| c == k),
             "{k} missing from {checked:?}"

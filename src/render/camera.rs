@@ -218,9 +218,14 @@ mod tests {
         let far = p * DVec4::new(0.0, 0.0, -40.0, 1.0);
         assert!((near.z / near.w).abs() < 1e-12 && (far.z / far.w - 1.0).abs() < 1e-12);
         let o = orthographic(-1.0, 1.0, -2.0, 2.0, 0.0, 10.0);
-        assert!(((o * DVec4::new(0.0, 2.0, -10.0, 1.0)) - DVec4::new(0.0, 1.0, 1.0, 1.0)).length() < 1e-12);
+        assert!(
+            ((o * DVec4::new(0.0, 2.0, -10.0, 1.0)) - DVec4::new(0.0, 1.0, 1.0, 1.0)).length()
+                < 1e-12
+        );
         let v = look_at(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, DVec3::Y);
-        assert!((v * DVec4::new(1.0, 2.0, 0.0, 1.0) - DVec4::new(1.0, 2.0, -5.0, 1.0)).length() < 1e-12);
+        assert!(
+            (v * DVec4::new(1.0, 2.0, 0.0, 1.0) - DVec4::new(1.0, 2.0, -5.0, 1.0)).length() < 1e-12
+        );
     }
 
     #[test]
@@ -234,7 +239,10 @@ mod tests {
                 l * f64::from((i >> 2) & 1),
             );
             let q = cam.project(p).unwrap();
-            assert!(q.x > 200.0 && q.x < 400.0 && q.y > 0.0 && q.y < 200.0, "{p} -> {q}");
+            assert!(
+                q.x > 200.0 && q.x < 400.0 && q.y > 0.0 && q.y < 200.0,
+                "{p} -> {q}"
+            );
         }
         let c = cam.project(DVec3::splat(5.0)).unwrap();
         assert!((c - DVec2::new(300.0, 100.0)).length() < 1e-9);

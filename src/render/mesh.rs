@@ -81,7 +81,7 @@ impl PixelSizes {
         let k = height as f32 / 640.0;
         PixelSizes {
             box_half_width: (1.0 * k).max(0.6),
-            trail_half_width: (1.4 * k).max(0.7),
+            trail_half_width: (1.6 * k).max(0.8),
             glyph_half_width: (1.2 * k).max(0.6),
             dot_radius: (4.0 * k).max(2.0),
         }
@@ -168,7 +168,9 @@ impl Mesh {
                 (x[i.saturating_sub(1)], x[(i + 1).min(n - 1)])
             };
             let d3 = rod.triads[i].col(2);
-            let t = (next - prev).try_normalize().unwrap_or(d3.normalize_or(DVec3::Z));
+            let t = (next - prev)
+                .try_normalize()
+                .unwrap_or(d3.normalize_or(DVec3::Z));
             let d1 = rod.triads[i].col(0);
             let d1 = (d1 - d1.dot(t) * t)
                 .try_normalize()
@@ -285,7 +287,7 @@ impl Mesh {
                 pts.push(p);
             }
             let count = pts.len();
-            let alpha = |k: usize| 0.75 * (k + 1) as f32 / count as f32;
+            let alpha = |k: usize| 0.1 + 0.75 * (k + 1) as f32 / count as f32;
             for k in 1..count {
                 let (a, b) = (pts[k - 1], pts[k]);
                 // A jump across the periodic box is not a path: break there.

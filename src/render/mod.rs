@@ -269,7 +269,9 @@ impl Renderer {
 
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("render_scene"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/render_scene.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(
+                include_str!("../../shaders/render_scene.wgsl").into(),
+            ),
         });
         let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("render view"),
@@ -576,14 +578,7 @@ impl Renderer {
                 pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
                 for (k, cam) in cameras.iter().enumerate() {
                     let r = cam.rect;
-                    pass.set_viewport(
-                        r.x0 as f32,
-                        0.0,
-                        r.width as f32,
-                        r.height as f32,
-                        0.0,
-                        1.0,
-                    );
+                    pass.set_viewport(r.x0 as f32, 0.0, r.width as f32, r.height as f32, 0.0, 1.0);
                     pass.set_scissor_rect(r.x0, 0, r.width, r.height);
                     pass.set_bind_group(0, &self.bind_groups[k], &[]);
                     pass.set_pipeline(&self.opaque);
@@ -622,10 +617,9 @@ impl Renderer {
         }
 
         let (tx, rx) = std::sync::mpsc::channel();
-        self.readback
-            .map_async(wgpu::MapMode::Read, .., move |r| {
-                let _ = tx.send(r);
-            });
+        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .context("waiting for the frame")?;

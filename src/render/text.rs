@@ -13,7 +13,11 @@ pub fn text_size(text: &str, scale: u32) -> (u32, u32) {
 pub fn draw_text(img: &mut RgbaImage, x: u32, y: u32, text: &str, scale: u32, color: [u8; 3]) {
     let (w, h) = img.dimensions();
     for (n, ch) in text.chars().enumerate() {
-        let code = if ch.is_ascii() { ch as usize } else { b'?' as usize };
+        let code = if ch.is_ascii() {
+            ch as usize
+        } else {
+            b'?' as usize
+        };
         let glyph = font8x8::legacy::BASIC_LEGACY[code];
         let cx = x + 8 * scale * n as u32;
         for (row, bits) in glyph.iter().enumerate() {
@@ -42,9 +46,9 @@ pub fn fill_rect(img: &mut RgbaImage, x: u32, y: u32, w: u32, h: u32, color: [u8
     for py in y..(y + h).min(ih) {
         for px in x..(x + w).min(iw) {
             let p = img.get_pixel_mut(px, py);
-            for c in 0..3 {
-                let v = f32::from(p.0[c]) * (1.0 - alpha) + f32::from(color[c]) * alpha;
-                p.0[c] = v.round().clamp(0.0, 255.0) as u8;
+            for (v, &c) in p.0.iter_mut().zip(&color) {
+                let blended = f32::from(*v) * (1.0 - alpha) + f32::from(c) * alpha;
+                *v = blended.round().clamp(0.0, 255.0) as u8;
             }
         }
     }
