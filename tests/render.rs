@@ -1,5 +1,6 @@
 //! The headless renderer, checked on the pixels it produces. Needs an adapter
-//! (lavapipe will do) and fails loudly without one: never skipped.
+//! (lavapipe will do) and fails loudly without one: never skipped. Set
+//! XDG_RUNTIME_DIR (e.g. to /tmp) to silence a harmless Mesa warning.
 
 use glam::{DMat3, DVec2, DVec3};
 use ibrod::gpu::GpuContext;
@@ -16,10 +17,6 @@ const L: f64 = 10.0;
 const RING_RADIUS: f64 = 2.5;
 
 fn ctx() -> GpuContext {
-    // SAFETY of the test: set before any thread is started by the test.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", "/tmp") };
-    }
     GpuContext::open(None).unwrap_or_else(|e| {
         panic!("render tests need a GPU adapter (lavapipe is enough) and found none: {e:#}")
     })
