@@ -12,6 +12,7 @@ pub mod fluid;
 pub mod gpu;
 pub mod observers;
 pub mod output;
+pub mod render;
 pub mod rod;
 pub mod scene;
 pub mod sim;
