@@ -10,6 +10,7 @@ pub mod bench;
 pub mod checkpoint;
 pub mod fluid;
 pub mod gpu;
+pub mod movie;
 pub mod observers;
 pub mod output;
 pub mod render;

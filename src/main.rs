@@ -60,6 +60,31 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+    /// Re-render frames from the rod snapshots of a finished run.
+    Render {
+        /// The run directory.
+        dir: PathBuf,
+        /// Frame size WIDTHxHEIGHT.
+        #[arg(long, default_value = "1280x640", value_parser = parse_size)]
+        size: [u32; 2],
+        /// Draw D¹ glyphs at the rod points.
+        #[arg(long)]
+        glyphs: bool,
+        /// Where to write the PNGs (default: DIR/frames).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Encode a run's frames into an MP4 with ffmpeg.
+    Movie {
+        /// The run directory.
+        dir: PathBuf,
+        /// Frames per second.
+        #[arg(long, default_value_t = 30)]
+        fps: u32,
+        /// Output file (default: DIR/movie.mp4).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the built-in scenes.
     Scenes,
     /// Version and available backends.
@@ -117,6 +142,19 @@ fn main() -> ExitCode {
             force,
         } => run(&scene, out, backend, &gpu.options(), end, steps, force),
         Command::Resume { dir, backend, gpu } => resume(&dir, backend, &gpu.options()),
+        Command::Render {
+            dir,
+            size,
+            glyphs,
+            out,
+        } => ibrod::movie::rerender(&dir, out.as_deref(), size, glyphs)
+            .map(|n| println!("ibrod: rendered {n} frames")),
+        Command::Movie { dir, fps, out } => {
+            let output = out.unwrap_or_else(|| dir.join("movie.mp4"));
+            let ffmpeg = std::env::var("IBROD_FFMPEG").unwrap_or_else(|_| "ffmpeg".into());
+            ibrod::movie::encode(&dir.join("frames"), &output, fps.max(1), &ffmpeg)
+                .map(|()| println!("ibrod: wrote {}", output.display()))
+        }
         Command::Scenes => {
             scenes();
             Ok(())
@@ -148,6 +186,22 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 1280x640"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("'{s}': {v} is not a pixel count"))
+    };
+    let size = [p(w)?, p(h)?];
+    if size.iter().any(|&v| !(16..=8192).contains(&v)) {
+        return Err(format!("'{s}': width and height must each be in 16..=8192"));
+    }
+    Ok(size)
 }
 
 fn scenes() {

@@ -1,0 +1,130 @@
+//! After a run: re-render frames from its rod snapshots (`ibrod render`)
+//! and encode frames into a movie (`ibrod movie`).
+
+use crate::observers::{frame_path, render_context, tube_radius};
+use crate::render::{Frame, Renderer, RodView};
+use crate::sim::RunInfo;
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn run_info(run_dir: &Path) -> Result<RunInfo> {
+    let json = run_dir.join("run.json");
+    let text = std::fs::read_to_string(&json).with_context(|| {
+        format!(
+            "{} is not a run directory (cannot read run.json)",
+            run_dir.display()
+        )
+    })?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a run.json of this ibrod", json.display()))
+}
+
+/// Rod snapshots of a run, in step order.
+fn snapshots(run_dir: &Path) -> Result<Vec<(u64, PathBuf)>> {
+    let dir = run_dir.join("rod");
+    let mut v: Vec<(u64, PathBuf)> = std::fs::read_dir(&dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .flatten()
+        .filter_map(|e| {
+            let p = e.path();
+            let step = p
+                .file_name()?
+                .to_str()?
+                .strip_suffix(".csv")?
+                .parse()
+                .ok()?;
+            Some((step, p))
+        })
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+/// Draw every rod snapshot of `run_dir` into `out` (default: its frames/),
+/// at `size` with optional D¹ glyphs. Returns the number of frames.
+pub fn rerender(run_dir: &Path, out: Option<&Path>, size: [u32; 2], glyphs: bool) -> Result<usize> {
+    let info = run_info(run_dir)?;
+    let snaps = snapshots(run_dir)?;
+    if snaps.is_empty() {
+        bail!(
+            "{} has no rod snapshots to render (output.rod_every was 0?)",
+            run_dir.join("rod").display()
+        );
+    }
+    let ctx = render_context()?;
+    let mut renderer = Renderer::new(&ctx, size[0], size[1])?;
+    let scene = info.scene.resolved();
+    let c = scene.rod[0].delta_width.expect("resolved");
+    for (step, path) in &snaps {
+        let (x, d) = crate::output::read_rod_csv(path)?;
+        let frame = Frame::new(scene.domain.length, *step as f64 * scene.time.dt)
+            .with_rod(RodView::closed(&x, &d))
+            .with_glyphs(glyphs)
+            .with_tube_radius(tube_radius(c));
+        let target = match out {
+            Some(o) => o.join(format!("{step:08}.png")),
+            None => frame_path(run_dir, *step),
+        };
+        std::fs::create_dir_all(target.parent().expect("has parent"))?;
+        renderer.render_png(&frame, &target)?;
+    }
+    Ok(snaps.len())
+}
+
+/// What to say when ffmpeg is missing.
+pub const NO_FFMPEG: &str = "ffmpeg was not found on PATH; install it (Debian/Ubuntu: apt-get install ffmpeg) \
+or encode the PNG frames with another tool";
+
+/// Encode `frames` (PNG, named by step) into an H.264 MP4 with ffmpeg.
+pub fn encode(frames: &Path, output: &Path, fps: u32, ffmpeg: &str) -> Result<()> {
+    let count = std::fs::read_dir(frames)
+        .with_context(|| {
+            format!(
+                "cannot list {} (render frames first: output.frames_every or `ibrod render`)",
+                frames.display()
+            )
+        })?
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
+        .count();
+    if count == 0 {
+        bail!(
+            "{} has no PNG frames; set output.frames_every or run `ibrod render` first",
+            frames.display()
+        );
+    }
+    let status = Command::new(ffmpeg)
+        .args([
+            "-y",
+            "-loglevel",
+            "error",
+            "-framerate",
+            &fps.to_string(),
+            "-pattern_type",
+            "glob",
+            "-i",
+        ])
+        .arg(frames.join("*.png"))
+        // Even dimensions and yuv420p so every player accepts the file.
+        .args([
+            "-vf",
+            "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+            "-c:v",
+            "libx264",
+            "-pix_fmt",
+            "yuv420p",
+        ])
+        .arg(output)
+        .status();
+    match status {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => bail!("{NO_FFMPEG}"),
+        Err(e) => bail!("cannot start {ffmpeg}: {e}"),
+        Ok(s) if !s.success() => bail!(
+            "ffmpeg failed ({s}) encoding {} into {}",
+            frames.display(),
+            output.display()
+        ),
+        Ok(_) => Ok(()),
+    }
+}
