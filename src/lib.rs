@@ -10,8 +10,10 @@ pub mod bench;
 pub mod fluid;
 pub mod gpu;
 pub mod output;
+pub mod plot;
 pub mod rod;
 pub mod scene;
 pub mod sim;
+pub mod vtk;
 
 pub use backend::{FluidBackend, RodCoupling, RodVelocity};

@@ -1,0 +1,320 @@
+//! A PNG of a run's diagnostics.csv: four panels against time.
+//!
+//! Drawn with plotters' bitmap backend only. Text goes through plotters'
+//! `ab_glyph` feature with a font compiled into the binary
+//! (`epaint_default_fonts::UBUNTU_LIGHT`), so no system fonts, fontconfig or
+//! font-kit are needed.
+
+use anyhow::{Context, Result, anyhow, bail};
+use plotters::prelude::*;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Columns the plot needs; any others in the file are ignored.
+pub const REQUIRED_COLUMNS: [&str; 8] = [
+    "time",
+    "length",
+    "elastic_energy",
+    "kinetic_energy",
+    "twist",
+    "writhe",
+    "link",
+    "min_distance",
+];
+
+const WIDTH: u32 = 1400;
+const HEIGHT: u32 = 1000;
+
+/// The columns of a diagnostics.csv, by name. Values that are missing or do
+/// not parse are NaN.
+#[derive(Clone, Debug, Default)]
+pub struct Table {
+    pub names: Vec<String>,
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Table {
+    pub fn parse(text: &str) -> Result<Table> {
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header = lines.next().context("empty file: no header line")?;
+        let names: Vec<String> = header.split(',').map(|s| s.trim().to_owned()).collect();
+        let mut columns = vec![Vec::new(); names.len()];
+        for line in lines {
+            let mut fields = line.split(',');
+            for col in columns.iter_mut() {
+                let v = fields
+                    .next()
+                    .and_then(|f| f.trim().parse::<f64>().ok())
+                    .unwrap_or(f64::NAN);
+                col.push(v);
+            }
+        }
+        Ok(Table { names, columns })
+    }
+
+    pub fn column(&self, name: &str) -> Result<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+            .ok_or_else(|| anyhow!("diagnostics has no column '{name}'"))
+    }
+
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+}
+
+struct Series {
+    label: &'static str,
+    color: RGBColor,
+    points: Vec<(f64, f64)>,
+}
+
+struct Panel {
+    title: &'static str,
+    y_desc: &'static str,
+    series: Vec<Series>,
+}
+
+/// Plot `csv` (a diagnostics.csv; columns found by name) to `png`:
+/// (1) elastic and kinetic energy, (2) Tw, Wr, Lk, (3) minimum self-distance,
+/// (4) (L − L0)/L0 in % with L0 the first finite length; all against time.
+/// Non-finite values are skipped (lines break there). Works with a single row.
+pub fn plot_diagnostics(csv: &Path, png: &Path) -> Result<()> {
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("cannot read {}", csv.display()))?;
+    let table = Table::parse(&text).with_context(|| format!("in {}", csv.display()))?;
+    for name in REQUIRED_COLUMNS {
+        table
+            .column(name)
+            .with_context(|| format!("cannot plot {}", csv.display()))?;
+    }
+    let panels = panels(&table)?;
+    register_fonts()?;
+
+    // Render to a temporary name and rename, so an existing PNG is only ever
+    // replaced by a complete one. The temporary keeps the .png extension,
+    // which the encoder uses to pick the format.
+    let tmp = tmp_png(png);
+    let drawn = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| draw(&tmp, &panels)))
+        .unwrap_or_else(|_| Err(anyhow!("plotting library panicked")));
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e.context(format!("cannot draw {}", png.display())));
+    }
+    std::fs::rename(&tmp, png)
+        .with_context(|| format!("cannot rename {} to {}", tmp.display(), png.display()))
+}
+
+fn tmp_png(png: &Path) -> PathBuf {
+    let stem = png
+        .file_stem()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
+    png.with_file_name(format!(".{stem}.tmp.png"))
+}
+
+fn register_fonts() -> Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        ["sans-serif", "serif", "monospace"].iter().all(|family| {
+            plotters::style::register_font(
+                family,
+                FontStyle::Normal,
+                epaint_default_fonts::UBUNTU_LIGHT,
+            )
+            .is_ok()
+        })
+    });
+    if !ok {
+        bail!("the embedded font could not be loaded");
+    }
+    Ok(())
+}
+
+/// Beyond this magnitude values are drawn at ±BIG: plotters' pixel mapping
+/// overflows (and panics in debug builds) for values far outside the axis.
+const BIG: f64 = 1e100;
+
+/// (t, y) pairs, non-finite values kept (they break lines), huge ones clamped.
+fn finite_points(t: &[f64], y: impl IntoIterator<Item = f64>) -> Vec<(f64, f64)> {
+    let clamp = |v: f64| if v.is_finite() { v.clamp(-BIG, BIG) } else { v };
+    t.iter()
+        .map(|&t| clamp(t))
+        .zip(y.into_iter().map(clamp))
+        .collect()
+}
+
+fn panels(table: &Table) -> Result<Vec<Panel>> {
+    let t = table.column("time")?;
+    let col = |name| table.column(name).map(|c| c.iter().copied());
+    let length = table.column("length")?;
+    let l0 = length.iter().copied().find(|l| l.is_finite() && *l != 0.0);
+    let rel_length: Vec<f64> = match l0 {
+        Some(l0) => length.iter().map(|l| 100.0 * (l - l0) / l0).collect(),
+        None => vec![f64::NAN; length.len()],
+    };
+    let s = |label, color, points| Series {
+        label,
+        color,
+        points,
+    };
+    Ok(vec![
+        Panel {
+            title: "Energy",
+            y_desc: "energy",
+            series: vec![
+                s("elastic", RED, finite_points(t, col("elastic_energy")?)),
+                s("kinetic", BLUE, finite_points(t, col("kinetic_energy")?)),
+            ],
+        },
+        Panel {
+            title: "Twist, writhe, link",
+            y_desc: "Tw, Wr, Lk",
+            series: vec![
+                s("Tw", RED, finite_points(t, col("twist")?)),
+                s("Wr", BLUE, finite_points(t, col("writhe")?)),
+                s("Lk", RGBColor(0, 140, 0), finite_points(t, col("link")?)),
+            ],
+        },
+        Panel {
+            title: "Minimum self-distance",
+            y_desc: "distance",
+            series: vec![s(
+                "min distance",
+                RGBColor(120, 0, 160),
+                finite_points(t, col("min_distance")?),
+            )],
+        },
+        Panel {
+            title: "Relative length change",
+            y_desc: "(L - L0)/L0  [%]",
+            series: vec![s(
+                "length",
+                RGBColor(200, 100, 0),
+                finite_points(t, rel_length),
+            )],
+        },
+    ])
+}
+
+/// A drawable range covering the finite values, padded; never empty.
+fn axis_range(values: impl Iterator<Item = f64>) -> Range<f64> {
+    let (mut lo, mut hi) = values
+        .filter(|v| v.is_finite())
+        .map(|v| v.clamp(-BIG, BIG))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return 0.0..1.0;
+    }
+    let scale = lo.abs().max(hi.abs());
+    let min_span = if scale > 0.0 { scale * 1e-6 } else { 1.0 };
+    if hi - lo < min_span {
+        let mid = 0.5 * (lo + hi);
+        lo = mid - min_span;
+        hi = mid + min_span;
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad)..(hi + pad)
+}
+
+/// Maximal runs of finite points.
+fn finite_runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    points
+        .split(|(x, y)| !(x.is_finite() && y.is_finite()))
+        .filter(|run| !run.is_empty())
+        .map(<[_]>::to_vec)
+        .collect()
+}
+
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.2e}")
+    } else {
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_owned()
+    }
+}
+
+fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
+    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((2, 2));
+    for (area, panel) in areas.iter().zip(panels) {
+        let x = axis_range(
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .filter(|p| p.1.is_finite())
+                .map(|p| p.0),
+        );
+        let y = axis_range(
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .filter(|p| p.0.is_finite())
+                .map(|p| p.1),
+        );
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel.title, ("sans-serif", 26))
+            .margin(14)
+            .x_label_area_size(46)
+            .y_label_area_size(84)
+            .build_cartesian_2d(x, y)?;
+        chart
+            .configure_mesh()
+            .x_desc("time")
+            .y_desc(panel.y_desc)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        let mut any = false;
+        for s in &panel.series {
+            let style = s.color.stroke_width(2);
+            let mut labelled = false;
+            for run in finite_runs(&s.points) {
+                any = true;
+                let anno = if run.len() == 1 {
+                    chart.draw_series(std::iter::once(Circle::new(run[0], 4, style.filled())))?
+                } else {
+                    chart.draw_series(LineSeries::new(run, style))?
+                };
+                if !labelled {
+                    let color = s.color;
+                    anno.label(s.label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+                    });
+                    labelled = true;
+                }
+            }
+        }
+        if any {
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 16))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()?;
+        } else {
+            let style = TextStyle::from(("sans-serif", 20).into_font()).color(&BLACK);
+            let (w, h) = area.dim_in_pixel();
+            area.draw_text("no finite data", &style, (w as i32 / 2 - 60, h as i32 / 2))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
