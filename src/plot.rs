@@ -200,8 +200,9 @@ fn panels(table: &Table) -> Result<Vec<Panel>> {
     ])
 }
 
-/// A drawable range covering the finite values, padded; never empty.
-fn axis_range(values: impl Iterator<Item = f64>) -> Range<f64> {
+/// A drawable range covering the finite values, padded by `below` and
+/// `above` (fractions of the span); never empty.
+fn axis_range(values: impl Iterator<Item = f64>, below: f64, above: f64) -> Range<f64> {
     let (mut lo, mut hi) = values
         .filter(|v| v.is_finite())
         .map(|v| v.clamp(-BIG, BIG))
@@ -218,8 +219,8 @@ fn axis_range(values: impl Iterator<Item = f64>) -> Range<f64> {
         lo = mid - min_span;
         hi = mid + min_span;
     }
-    let pad = 0.05 * (hi - lo);
-    (lo - pad)..(hi + pad)
+    let span = hi - lo;
+    (lo - below * span)..(hi + above * span)
 }
 
 /// Maximal runs of finite points.
@@ -231,9 +232,11 @@ fn finite_runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
         .collect()
 }
 
-fn tick(v: &f64) -> String {
+/// A tick label; `span` is the axis length, below whose 1e-9 a value is 0
+/// (key points like 1.39e-17 are rounding noise of a tick at zero).
+fn tick(v: f64, span: f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
+    if a == 0.0 || a < 1e-9 * span {
         "0".into()
     } else if !(1e-3..1e5).contains(&a) {
         format!("{v:.2e}")
@@ -256,6 +259,8 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
                 .flat_map(|s| s.points.iter())
                 .filter(|p| p.1.is_finite())
                 .map(|p| p.0),
+            0.02,
+            0.02,
         );
         let y = axis_range(
             panel
@@ -264,7 +269,13 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
                 .flat_map(|s| s.points.iter())
                 .filter(|p| p.0.is_finite())
                 .map(|p| p.1),
+            0.05,
+            // Headroom for the legend in the upper right corner.
+            0.05 + 0.1 * panel.series.len() as f64,
         );
+        let (x_span, y_span) = (x.end - x.start, y.end - y.start);
+        let x_tick = move |v: &f64| tick(*v, x_span);
+        let y_tick = move |v: &f64| tick(*v, y_span);
         let mut chart = ChartBuilder::on(area)
             .caption(panel.title, ("sans-serif", 26))
             .margin(14)
@@ -275,8 +286,8 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
             .configure_mesh()
             .x_desc("time")
             .y_desc(panel.y_desc)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
+            .x_label_formatter(&x_tick)
+            .y_label_formatter(&y_tick)
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
             .light_line_style(RGBColor(235, 235, 235))
