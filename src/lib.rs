@@ -14,8 +14,10 @@ pub mod movie;
 pub mod observers;
 pub mod output;
 pub mod render;
+pub mod plot;
 pub mod rod;
 pub mod scene;
 pub mod sim;
+pub mod vtk;
 
 pub use backend::{FluidBackend, RodCoupling, RodVelocity};
