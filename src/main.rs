@@ -282,7 +282,7 @@ fn run(
     }
     let fluid = ibrod::backend::create(backend, &scene, gpu)?;
     let backend_name = fluid.describe();
-    let mut dir = RunDir::create(&out, force)?;
+    let mut dir = RunDir::create(&out, force, scene.time.dt)?;
     let mut sim = Simulation::new(&scene, fluid);
     sim.scene_key = key.clone();
     let mut info = RunInfo {
@@ -353,7 +353,7 @@ fn resume(run_dir: &std::path::Path, backend: Option<BackendKind>, gpu: &GpuOpti
     }
     let step = ck.header.step;
     let mut sim = Simulation::from_checkpoint(ck, fluid)?;
-    let mut dir = RunDir::resume(run_dir, step)?;
+    let mut dir = RunDir::resume(run_dir, step, sim.scene.time.dt)?;
     info.backend = sim.backend.describe();
     info.resumed_at.push(step);
     println!(
@@ -411,6 +411,11 @@ fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u
     let result = ibrod::sim::run(sim, dir, info, end_step, &mut observers, &STOP, &mut report);
     if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    // The plot is drawn whatever happened: a stopped run needs it most.
+    let png = dir.path.join("diagnostics.png");
+    if let Err(e) = ibrod::plot::plot_diagnostics(&dir.path.join("diagnostics.csv"), &png) {
+        eprintln!("warning: could not draw {}: {e:#}", png.display());
     }
     let drift = info.length_drift.unwrap_or(0.0) * 100.0;
     println!(

@@ -54,12 +54,18 @@ impl Diagnostics {
 pub struct RunDir {
     pub path: PathBuf,
     diagnostics: BufWriter<File>,
+    /// rod.pvd: the ParaView series of rod/<step>.vtp.
+    rod_series: crate::vtk::PvdWriter,
+    /// fields.pvd, opened with the first field snapshot.
+    field_series: Option<crate::vtk::PvdWriter>,
+    /// Δt, to put times on the ParaView series.
+    dt: f64,
 }
 
 impl RunDir {
     /// Create `path` (and parents). Refuses a non-empty directory unless
     /// `force`, so an earlier run's results are never overwritten by accident.
-    pub fn create(path: &Path, force: bool) -> Result<RunDir> {
+    pub fn create(path: &Path, force: bool, dt: f64) -> Result<RunDir> {
         if path.exists() {
             if !path.is_dir() {
                 anyhow::bail!(
@@ -85,16 +91,20 @@ impl RunDir {
         let mut diagnostics = BufWriter::new(file);
         writeln!(diagnostics, "{DIAGNOSTICS_HEADER}")?;
         diagnostics.flush()?;
+        let rod_series = crate::vtk::PvdWriter::new(path.join("rod.pvd"))?;
         Ok(RunDir {
             path: path.to_path_buf(),
             diagnostics,
+            rod_series,
+            field_series: None,
+            dt,
         })
     }
 
     /// Reopen a run directory to continue from `step`: diagnostics rows of
     /// later steps (written after the checkpoint, before the stop) are
     /// dropped so the resumed run appends without duplicates or gaps.
-    pub fn resume(path: &Path, step: u64) -> Result<RunDir> {
+    pub fn resume(path: &Path, step: u64, dt: f64) -> Result<RunDir> {
         let csv = path.join("diagnostics.csv");
         let text =
             fs::read_to_string(&csv).with_context(|| format!("cannot read {}", csv.display()))?;
@@ -120,9 +130,20 @@ impl RunDir {
         fs::rename(&tmp, &csv)?;
         fs::create_dir_all(path.join("rod"))?;
         let file = fs::OpenOptions::new().append(true).open(&csv)?;
+        let t = step as f64 * dt;
+        let rod_series = crate::vtk::PvdWriter::open_existing(path.join("rod.pvd"), t)?;
+        let fields = path.join("fields.pvd");
+        let field_series = if fields.exists() {
+            Some(crate::vtk::PvdWriter::open_existing(fields, t)?)
+        } else {
+            None
+        };
         Ok(RunDir {
             path: path.to_path_buf(),
             diagnostics: BufWriter::new(file),
+            rod_series,
+            field_series,
+            dt,
         })
     }
 
@@ -138,17 +159,53 @@ impl RunDir {
         self.path.join("rod").join(format!("{step:08}.csv"))
     }
 
-    /// Rod snapshot at `step`; `velocity` (U, W of the step) goes into the
-    /// ParaView file when there is one.
+    /// Rod snapshot at `step`: rod/<step>.csv (full f64) and rod/<step>.vtp
+    /// for ParaView, with U and W of the step when given, added to rod.pvd.
     pub fn write_rod(
-        &self,
+        &mut self,
         step: u64,
         rod: &Rod,
         velocity: Option<&crate::backend::RodVelocity>,
     ) -> Result<()> {
-        let _ = velocity;
         let path = self.rod_snapshot_path(step);
-        write_rod_csv(&path, rod).with_context(|| format!("cannot write {}", path.display()))
+        write_rod_csv(&path, rod).with_context(|| format!("cannot write {}", path.display()))?;
+        let v = velocity.filter(|v| v.u.len() == rod.x.len());
+        let snap = crate::vtk::RodSnapshot {
+            x: &rod.x,
+            triad: &rod.triad,
+            u: v.map(|v| v.u.as_slice()),
+            w: v.map(|v| v.w.as_slice()),
+            ds: rod.ds,
+            closed: true,
+        };
+        let name = format!("{step:08}.vtp");
+        let vtp = self.path.join("rod").join(&name);
+        crate::vtk::write_rod_vtp(&vtp, &snap)
+            .with_context(|| format!("cannot write {}", vtp.display()))?;
+        self.rod_series
+            .add(step as f64 * self.dt, &format!("rod/{name}"))
+    }
+
+    /// Fluid snapshot at `step`: fields/<step>.vti (velocity, vorticity),
+    /// added to fields.pvd.
+    pub fn write_fields(
+        &mut self,
+        step: u64,
+        grid: &crate::fluid::Grid,
+        u: &crate::fluid::VectorField,
+    ) -> Result<()> {
+        let dir = self.path.join("fields");
+        fs::create_dir_all(&dir)?;
+        let omega = crate::vtk::vorticity(grid.n, grid.length, &u.c);
+        let name = format!("{step:08}.vti");
+        crate::vtk::write_field_vti(&dir.join(&name), grid.n, grid.length, &u.c, &omega)?;
+        if self.field_series.is_none() {
+            self.field_series = Some(crate::vtk::PvdWriter::new(self.path.join("fields.pvd"))?);
+        }
+        self.field_series
+            .as_mut()
+            .expect("just set")
+            .add(step as f64 * self.dt, &format!("fields/{name}"))
     }
 
     /// run.json, rewritten whole each time (at start and at the end).

@@ -369,6 +369,13 @@ pub fn run(
         if out.rod_every > 0 {
             dir.write_rod(sim.step, &sim.rod, None)?;
         }
+        if out.fields_every > 0 {
+            dir.write_fields(
+                sim.step,
+                &sim.scene.grid(),
+                &sim.backend.download_velocity()?,
+            )?;
+        }
         for o in observers.iter_mut() {
             o.observe(sim, dir)?;
         }
@@ -425,6 +432,13 @@ pub fn run(
         }
         if out.rod_every > 0 && (sim.step % out.rod_every == 0 || last) {
             dir.write_rod(sim.step, &sim.rod, Some(&sim.last_velocity))?;
+        }
+        if out.fields_every > 0 && (sim.step % out.fields_every == 0 || last) {
+            dir.write_fields(
+                sim.step,
+                &sim.scene.grid(),
+                &sim.backend.download_velocity()?,
+            )?;
         }
         for o in observers.iter_mut() {
             o.observe(sim, dir)?;

@@ -289,3 +289,112 @@ fn gpu_backend_runs_through_the_cli_and_records_the_adapter() {
         "nothing is written when the backend cannot start"
     );
 }
+
+#[test]
+fn frames_fields_paraview_plot_render_and_movie() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = tiny_scene(0.01, 0.1).replace(
+        "rod_every = 10\n",
+        "rod_every = 10\nframes_every = 10\nframe_size = [320, 160]\ntracers = 6\nfields_every = 20\n",
+    );
+    let scene = write_scene(tmp.path(), &text);
+    let out = tmp.path().join("out");
+    let o = ibrod()
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for step in [0, 10, 20] {
+        let img = image::open(out.join(format!("frames/{step:08}.png"))).unwrap();
+        assert_eq!((img.width(), img.height()), (320, 160));
+    }
+    // ParaView: rod series, field series, every file listed parses as XML VTK.
+    let rod_pvd = std::fs::read_to_string(out.join("rod.pvd")).unwrap();
+    for step in [0, 10, 20] {
+        assert!(rod_pvd.contains(&format!("rod/{step:08}.vtp")), "{rod_pvd}");
+        vtkio::Vtk::import(out.join(format!("rod/{step:08}.vtp"))).unwrap();
+    }
+    let fields_pvd = std::fs::read_to_string(out.join("fields.pvd")).unwrap();
+    assert!(
+        fields_pvd.contains("fields/00000000.vti") && fields_pvd.contains("fields/00000020.vti"),
+        "{fields_pvd}"
+    );
+    vtkio::Vtk::import(out.join("fields/00000020.vti")).unwrap();
+    let plot = image::open(out.join("diagnostics.png")).unwrap();
+    assert!(plot.width() > 100 && plot.height() > 100);
+
+    // Re-render with another size and glyphs.
+    let again = tmp.path().join("again");
+    let o = ibrod()
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .args([
+            "render",
+            out.to_str().unwrap(),
+            "--size",
+            "200x100",
+            "--glyphs",
+            "--out",
+            again.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(again.join("00000020.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (200, 100));
+    let o = ibrod()
+        .args(["render", out.to_str().unwrap(), "--size", "5x5"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("16..=8192"));
+
+    // Without ffmpeg: a clear message, nothing written.
+    let o = ibrod()
+        .env("IBROD_FFMPEG", "/nonexistent/ffmpeg")
+        .args(["movie", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("ffmpeg was not found") && err.contains("apt-get install ffmpeg"),
+        "{err}"
+    );
+    assert!(!out.join("movie.mp4").exists());
+
+    // With ffmpeg (CI installs it): a playable file with every frame.
+    if Command::new("ffmpeg").arg("-version").output().is_ok() {
+        let o = ibrod()
+            .args(["movie", out.to_str().unwrap(), "--fps", "10"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let probe = Command::new("ffprobe")
+            .args([
+                "-v",
+                "error",
+                "-count_frames",
+                "-select_streams",
+                "v:0",
+                "-show_entries",
+            ])
+            .args(["stream=nb_read_frames,codec_name", "-of", "csv=p=0"])
+            .arg(out.join("movie.mp4"))
+            .output()
+            .unwrap();
+        let info = String::from_utf8_lossy(&probe.stdout);
+        assert!(info.trim() == "h264,3", "ffprobe says {info}");
+    } else {
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI installs ffmpeg, so the movie path must be tested there"
+        );
+    }
+}
