@@ -70,6 +70,12 @@ enum Command {
         /// Draw D¹ glyphs at the rod points.
         #[arg(long)]
         glyphs: bool,
+        /// Azimuth of the oblique (right) view, degrees from −y towards +x.
+        #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+        azimuth: f64,
+        /// Elevation of the oblique view, degrees (|elevation| ≤ 89).
+        #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+        elevation: f64,
         /// Where to write the PNGs (default: DIR/frames).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -146,8 +152,10 @@ fn main() -> ExitCode {
             dir,
             size,
             glyphs,
+            azimuth,
+            elevation,
             out,
-        } => ibrod::movie::rerender(&dir, out.as_deref(), size, glyphs)
+        } => ibrod::movie::rerender(&dir, out.as_deref(), size, glyphs, (azimuth, elevation))
             .map(|n| println!("ibrod: rendered {n} frames")),
         Command::Movie { dir, fps, out } => {
             let output = out.unwrap_or_else(|| dir.join("movie.mp4"));

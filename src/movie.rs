@@ -42,8 +42,22 @@ fn snapshots(run_dir: &Path) -> Result<Vec<(u64, PathBuf)>> {
 }
 
 /// Draw every rod snapshot of `run_dir` into `out` (default: its frames/),
-/// at `size` with optional D¹ glyphs. Returns the number of frames.
-pub fn rerender(run_dir: &Path, out: Option<&Path>, size: [u32; 2], glyphs: bool) -> Result<usize> {
+/// at `size` with optional D¹ glyphs and the oblique camera at (azimuth,
+/// elevation) degrees. Returns the number of frames.
+pub fn rerender(
+    run_dir: &Path,
+    out: Option<&Path>,
+    size: [u32; 2],
+    glyphs: bool,
+    oblique: (f64, f64),
+) -> Result<usize> {
+    if !(oblique.0.is_finite() && oblique.1.is_finite() && oblique.1.abs() <= 89.0) {
+        bail!(
+            "--azimuth {} --elevation {}: need finite angles with |elevation| ≤ 89°",
+            oblique.0,
+            oblique.1
+        );
+    }
     let info = run_info(run_dir)?;
     let snaps = snapshots(run_dir)?;
     if snaps.is_empty() {
@@ -54,6 +68,7 @@ pub fn rerender(run_dir: &Path, out: Option<&Path>, size: [u32; 2], glyphs: bool
     }
     let ctx = render_context()?;
     let mut renderer = Renderer::new(&ctx, size[0], size[1])?;
+    renderer.oblique = oblique;
     let scene = info.scene.resolved();
     let c = scene.rod[0].delta_width.expect("resolved");
     for (step, path) in &snaps {

@@ -349,6 +349,33 @@ fn frames_fields_paraview_plot_render_and_movie() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(again.join("00000020.png")).unwrap();
     assert_eq!((img.width(), img.height()), (200, 100));
+    // Another camera for the oblique view: the right half changes, the top view does not.
+    let turned = tmp.path().join("turned");
+    let o = ibrod()
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .args([
+            "render",
+            out.to_str().unwrap(),
+            "--size",
+            "200x100",
+            "--glyphs",
+            "--azimuth",
+            "120",
+        ])
+        .args(["--elevation", "-20", "--out", turned.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = image::open(again.join("00000020.png")).unwrap().to_rgba8();
+    let b = image::open(turned.join("00000020.png")).unwrap().to_rgba8();
+    let differs = |x0: u32, x1: u32| {
+        (x0..x1).any(|x| (0..100).any(|y| a.get_pixel(x, y) != b.get_pixel(x, y)))
+    };
+    assert!(
+        differs(100, 200),
+        "the oblique view must move with the camera"
+    );
+    assert!(!differs(40, 100), "the top view must not");
     let o = ibrod()
         .args(["render", out.to_str().unwrap(), "--size", "5x5"])
         .output()

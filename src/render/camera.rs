@@ -121,7 +121,27 @@ fn light_for(to_eye: DVec3, right: DVec3, up: DVec3) -> DVec3 {
 }
 
 impl Camera {
+    #[cfg(test)]
     pub fn new(kind: ViewKind, width: u32, height: u32, box_length: f64) -> Camera {
+        Camera::with_oblique(
+            kind,
+            width,
+            height,
+            box_length,
+            OBLIQUE_AZIMUTH_DEG,
+            OBLIQUE_ELEVATION_DEG,
+        )
+    }
+
+    /// As `new`, with the oblique view's azimuth and elevation in degrees.
+    pub fn with_oblique(
+        kind: ViewKind,
+        width: u32,
+        height: u32,
+        box_length: f64,
+        azimuth_deg: f64,
+        elevation_deg: f64,
+    ) -> Camera {
         let rects = view_rects(width, height);
         let l = box_length;
         let c = DVec3::splat(0.5 * l);
@@ -143,8 +163,8 @@ impl Camera {
             }
             ViewKind::Oblique => {
                 let rect = rects[1];
-                let (sa, ca) = OBLIQUE_AZIMUTH_DEG.to_radians().sin_cos();
-                let (se, ce) = OBLIQUE_ELEVATION_DEG.to_radians().sin_cos();
+                let (sa, ca) = azimuth_deg.to_radians().sin_cos();
+                let (se, ce) = elevation_deg.clamp(-89.0, 89.0).to_radians().sin_cos();
                 let to_eye = DVec3::new(sa * ce, -ca * ce, se);
                 let half = OBLIQUE_HALF_FOV_DEG.to_radians();
                 // The cube's circumscribed sphere fits the field of view.

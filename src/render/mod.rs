@@ -225,6 +225,9 @@ pub struct Renderer {
     height: u32,
     /// Colours; may be changed between frames.
     pub style: Style,
+    /// Azimuth and elevation (degrees) of the oblique view; may be changed
+    /// between frames. Elevation is clamped to ±89° (z stays up).
+    pub oblique: (f64, f64),
     opaque: wgpu::RenderPipeline,
     translucent: wgpu::RenderPipeline,
     uniforms: wgpu::Buffer,
@@ -420,6 +423,7 @@ impl Renderer {
             width,
             height,
             style: Style::default(),
+            oblique: (OBLIQUE_AZIMUTH_DEG, OBLIQUE_ELEVATION_DEG),
             opaque,
             translucent,
             uniforms,
@@ -445,7 +449,15 @@ impl Renderer {
     /// length L (continuous; pixel (i, j) covers [i, i+1) × [j, j+1)).
     /// None when the point is behind the eye.
     pub fn project(&self, view: ViewKind, box_length: f64, p: DVec3) -> Option<DVec2> {
-        Camera::new(view, self.width, self.height, box_length).project(p)
+        Camera::with_oblique(
+            view,
+            self.width,
+            self.height,
+            box_length,
+            self.oblique.0,
+            self.oblique.1,
+        )
+        .project(p)
     }
 
     /// Where the time label is drawn: (x, y, width, height) in pixels,
@@ -519,8 +531,16 @@ impl Renderer {
         }
 
         let stripe = linear_rgba(self.style.stripe, STRIPE_HALF_WIDTH);
-        let cameras = [ViewKind::Top, ViewKind::Oblique]
-            .map(|k| Camera::new(k, self.width, self.height, frame.box_length));
+        let cameras = [ViewKind::Top, ViewKind::Oblique].map(|k| {
+            Camera::with_oblique(
+                k,
+                self.width,
+                self.height,
+                frame.box_length,
+                self.oblique.0,
+                self.oblique.1,
+            )
+        });
         for (k, cam) in cameras.iter().enumerate() {
             let u = ViewUniform {
                 view_proj: cam.view_proj_f32().to_cols_array(),
