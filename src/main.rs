@@ -312,6 +312,7 @@ fn run(
         initial_length: None,
         length_drift: None,
         resumed_at: Vec::new(),
+        crossings: Vec::new(),
     };
     println!(
         "ibrod: scene '{key}' ({}), {steps} steps on {backend_name}",

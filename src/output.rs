@@ -147,6 +147,31 @@ impl RunDir {
         })
     }
 
+    /// The last row of diagnostics.csv, if any (what a resumed run continues from).
+    pub fn last_diagnostics(&self) -> Option<Diagnostics> {
+        let text = fs::read_to_string(self.path.join("diagnostics.csv")).ok()?;
+        let v: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .last()?
+            .split(',')
+            .map(|x| x.parse().ok())
+            .collect::<Option<_>>()?;
+        (v.len() >= 11).then(|| Diagnostics {
+            step: v[0] as u64,
+            time: v[1],
+            length: v[2],
+            elastic_energy: v[3],
+            kinetic_energy: v[4],
+            max_speed: v[5],
+            cfl: v[6],
+            twist: v[7],
+            writhe: v[8],
+            link: v[9],
+            min_distance: v[10],
+        })
+    }
+
     pub fn write_diagnostics(&mut self, d: &Diagnostics) -> Result<()> {
         writeln!(self.diagnostics, "{}", d.csv_row())?;
         self.diagnostics

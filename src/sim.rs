@@ -326,6 +326,25 @@ pub struct RunInfo {
     /// Steps at which the run was resumed from a checkpoint.
     #[serde(default)]
     pub resumed_at: Vec<u64>,
+    /// Self-crossings seen by the detector: Lk jumped between two
+    /// diagnostic rows, so the rod passed through itself in between.
+    #[serde(default)]
+    pub crossings: Vec<Crossing>,
+}
+
+/// One detected self-crossing.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Crossing {
+    /// The first diagnostic step after the crossing, and its time.
+    pub step: u64,
+    pub time: f64,
+    /// The previous diagnostic step (the crossing happened in between).
+    pub after_step: u64,
+    pub link_before: f64,
+    pub link_after: f64,
+    /// Minimum self-distance at the two rows, cm.
+    pub min_distance_before: f64,
+    pub min_distance_after: f64,
 }
 
 /// Progress as the loop reports it.
@@ -362,8 +381,12 @@ pub fn run(
     info.end_step = end_step;
     info.status = "running".into();
     dir.write_run_json(info)?;
+    // The last diagnostic row, for the self-crossing detector; a resumed run
+    // takes it from the diagnostics already on disk.
+    let mut last_row: Option<Diagnostics> = dir.last_diagnostics();
     if sim.step == 0 {
         let first = sim.diagnostics();
+        last_row = Some(first);
         info.initial_length = Some(first.length);
         dir.write_diagnostics(&first)?;
         if out.rod_every > 0 {
@@ -410,6 +433,25 @@ pub fn run(
         if sim.step % out.diagnostics_every == 0 || last {
             let d = sim.diagnostics();
             dir.write_diagnostics(&d)?;
+            if let Some(prev) = last_row
+                && let Some(jump) = topology::crossing(prev.link, d.link)
+            {
+                eprintln!(
+                    "warning: the rod passed through itself between step {} and step {} (t = {} s): Lk went \
+                     from {:.3} to {:.3} ({jump:+}); the rod is under-resolved (use more points or a smaller time.dt)",
+                    prev.step, d.step, d.time, prev.link, d.link
+                );
+                info.crossings.push(Crossing {
+                    step: d.step,
+                    time: d.time,
+                    after_step: prev.step,
+                    link_before: prev.link,
+                    link_after: d.link,
+                    min_distance_before: prev.min_distance,
+                    min_distance_after: d.min_distance,
+                });
+            }
+            last_row = Some(d);
             if let Some(what) = non_finite(&d) {
                 result = Err(anyhow::Error::new(Blowup {
                     step: sim.step,

@@ -784,3 +784,56 @@ fn writhe_of_a_spherical_curve_vanishes_at_second_order() {
         wr[2]
     );
 }
+
+/// A figure-eight whose two strands cross the z axis at heights ±d, framed
+/// by the normal nearest to z. Moving d from + to − passes one strand
+/// through the other; keeping d > 0 is only a near contact.
+fn figure_eight(d: f64, l: usize) -> Rod {
+    let x = closed_curve(l, |t| {
+        DVec3::new(
+            (2.0 * t).sin() * 2.0,
+            t.sin() * 2.0,
+            d * t.cos() + 0.3 * (3.0 * t).sin(),
+        )
+    });
+    let triad = (0..l)
+        .map(|k| {
+            let t3 = (x[(k + 1) % l] - x[(k + l - 1) % l]).normalize();
+            let d1 = (DVec3::Z - DVec3::Z.dot(t3) * t3).normalize();
+            DMat3::from_cols(d1, t3.cross(d1), t3)
+        })
+        .collect();
+    Rod {
+        x,
+        triad,
+        ds: 4.0 * std::f64::consts::PI / l as f64,
+        material: table2(),
+    }
+}
+
+#[test]
+fn crossing_detector_fires_on_a_crossing_and_not_on_a_near_contact() {
+    use ibrod::rod::topology::crossing;
+    let l = 400;
+    let above = link(&figure_eight(0.2, l));
+    let below = link(&figure_eight(-0.2, l));
+    let near = link(&figure_eight(0.002, l));
+    println!("Lk above {above:.6}, near contact {near:.6}, below {below:.6}");
+    // Lk is an integer on each side (measured within 1e-9).
+    for v in [above, below, near] {
+        assert!((v - v.round()).abs() < 1e-6, "Lk = {v}");
+    }
+    let jump = crossing(above, below).expect("passing through must be detected");
+    assert_eq!(jump.abs(), 2, "one crossing changes Lk by ±2");
+    assert_eq!(
+        crossing(above, near),
+        None,
+        "a near contact that does not cross must stay silent"
+    );
+    assert_eq!(
+        crossing(3.0000001, 2.9999998),
+        None,
+        "round-off is not a crossing"
+    );
+    assert_eq!(crossing(f64::NAN, 3.0), None);
+}

@@ -157,3 +157,16 @@ pub fn min_distance(x: &[DVec3], skip: usize) -> f64 {
         .reduce(|| f64::INFINITY, f64::min)
         .sqrt()
 }
+
+/// A topology change between two states of the same rod: Lk is an integer
+/// for a closed framed curve and changes only when the curve passes through
+/// itself, by ±2 per crossing (DESIGN.md §1). Returns the change in Lk,
+/// rounded, when it is not zero. Rounding tolerates the small non-integer
+/// part a discretised Tw + Wr carries (below 1e-6 in practice).
+pub fn crossing(link_before: f64, link_after: f64) -> Option<i64> {
+    if !(link_before.is_finite() && link_after.is_finite()) {
+        return None;
+    }
+    let jump = (link_after - link_before).round() as i64;
+    (jump != 0).then_some(jump)
+}
