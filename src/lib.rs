@@ -8,6 +8,7 @@
 pub mod backend;
 pub mod bench;
 pub mod checkpoint;
+pub mod converge;
 pub mod fluid;
 pub mod gpu;
 pub mod movie;

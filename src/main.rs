@@ -114,6 +114,25 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// The paper's convergence study (Tables 3 and 4): run a ladder of grids, compare velocities in L².
+    Converge {
+        /// Grid sizes N (N³ cells), comma separated, each double the previous (16, 32, 64, 128, 256).
+        #[arg(long, value_delimiter = ',', default_value = "32,64,128")]
+        rungs: Vec<usize>,
+        /// Compare the velocity fields at this simulated time (s); the paper uses 40.
+        #[arg(long, default_value_t = 40.0)]
+        end: f64,
+        #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+        backend: BackendKind,
+        #[command(flatten)]
+        gpu: GpuArgs,
+        /// Physical δ width c for every rung (default: the scenes' h₆₄; use 0.3125 with a 16³ rung).
+        #[arg(long)]
+        delta_width: Option<f64>,
+        /// Also write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args, Clone)]
@@ -184,6 +203,21 @@ fn main() -> ExitCode {
             &cells,
             &points,
             steps,
+            json.as_deref(),
+        ),
+        Command::Converge {
+            rungs,
+            end,
+            backend,
+            gpu,
+            delta_width,
+            json,
+        } => ibrod::converge::run(
+            &rungs,
+            end,
+            backend,
+            &gpu.options(),
+            delta_width,
             json.as_deref(),
         ),
     };

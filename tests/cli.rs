@@ -253,8 +253,11 @@ fn gpu_backend_runs_through_the_cli_and_records_the_adapter() {
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     let backend = info["backend"].as_str().unwrap();
+    // --fft auto measures both FFTs and may take either; run.json says which.
+    let fft = info["fft"].as_str().unwrap();
+    assert!(fft == "stockham" || fft == "vkfft", "{fft}");
     assert!(
-        backend.starts_with("gpu (") && backend.contains("fft stockham"),
+        backend.starts_with("gpu (") && backend.contains(&format!("fft {fft}")),
         "{backend}"
     );
     assert!(

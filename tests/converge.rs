@@ -1,0 +1,184 @@
+//! The convergence study (`ibrod converge`): the L²-on-common-nodes
+//! comparison on analytic fields, and a reduced 16³/32³/64³ ladder on the CPU.
+
+use ibrod::backend::{BackendKind, GpuOptions};
+use ibrod::converge::{REDUCED_DELTA_WIDTH, l2_common, run_ladder, rung_scene};
+use ibrod::fluid::VectorField;
+use std::f64::consts::PI;
+
+const L: f64 = 10.0;
+
+/// u_N at node (i h, j h, k h), h = L/N: a smooth field plus an error
+/// e(h) = C·h^p (different C per component), in x-fastest layout.
+fn field(n: usize, p: i32) -> VectorField {
+    let h = L / n as f64;
+    let err = h.powi(p);
+    let mut c = [
+        Vec::with_capacity(n * n * n),
+        Vec::with_capacity(n * n * n),
+        Vec::with_capacity(n * n * n),
+    ];
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let (x, y, z) = (i as f64 * h, j as f64 * h, k as f64 * h);
+                let s = (2.0 * PI * x / L).sin() * (2.0 * PI * y / L).cos();
+                c[0].push(s + 0.3 * err);
+                c[1].push((2.0 * PI * z / L).sin() - 1.7 * err);
+                c[2].push(s * (2.0 * PI * z / L).cos() + 0.01 * err);
+            }
+        }
+    }
+    VectorField { c }
+}
+
+fn ratios(p: i32) -> [f64; 3] {
+    let (a, b, c) = (field(8, p), field(16, p), field(32, p));
+    let d1 = l2_common(&a, 8, &b, 16, L).unwrap();
+    let d2 = l2_common(&b, 16, &c, 32, L).unwrap();
+    [d1[0] / d2[0], d1[1] / d2[1], d1[2] / d2[2]]
+}
+
+#[test]
+fn first_order_error_gives_ratio_two() {
+    // The smooth part is sampled exactly at the common nodes, so the
+    // difference is C(h − h/2) everywhere and the ratio is exactly 2.
+    for r in ratios(1) {
+        assert!((r - 2.0).abs() < 1e-12, "ratio {r}");
+    }
+}
+
+#[test]
+fn second_order_error_gives_ratio_four() {
+    for r in ratios(2) {
+        assert!((r - 4.0).abs() < 1e-12, "ratio {r}");
+    }
+}
+
+#[test]
+fn l2_common_value_and_weighting() {
+    // Constant difference d on the 8³ common nodes: sqrt(8³ d² h³) = d L^{3/2}.
+    let (a, b) = (field(8, 1), field(16, 1));
+    let d = l2_common(&a, 8, &b, 16, L).unwrap();
+    let h8 = L / 8.0;
+    let dh = h8 - h8 / 2.0;
+    for (got, c) in d.iter().zip([0.3, 1.7, 0.01]) {
+        let want = c * dh * L.powf(1.5);
+        assert!(
+            (got - want).abs() < 1e-12 * want.max(1.0),
+            "{got} vs {want}"
+        );
+    }
+    // Identical fields: zero.
+    assert_eq!(l2_common(&a, 8, &a, 8, L).unwrap(), [0.0; 3]);
+}
+
+#[test]
+fn l2_common_rejects_bad_sizes() {
+    let (a, b) = (field(8, 1), field(16, 1));
+    // Not a multiple.
+    let e = l2_common(&a, 8, &field(12, 1), 12, L).unwrap_err();
+    assert!(e.to_string().contains("multiple"), "{e}");
+    // Fine coarser than coarse.
+    assert!(l2_common(&b, 16, &a, 8, L).is_err());
+    // Sizes that do not match the fields.
+    let e = l2_common(&a, 8, &b, 32, L).unwrap_err();
+    assert!(e.to_string().contains("expected"), "{e}");
+    let e = l2_common(&b, 8, &b, 16, L).unwrap_err();
+    assert!(e.to_string().contains("expected"), "{e}");
+    assert!(l2_common(&a, 0, &b, 16, L).is_err());
+}
+
+#[test]
+fn rung_scenes() {
+    let e = rung_scene(48, 1.0, None).unwrap_err().to_string();
+    assert!(e.contains("16, 32, 64, 128, 256"), "{e}");
+    // 16³ with the scenes' c = h₆₄ = h/4 is not an allowed δ width.
+    let e = rung_scene(16, 1.0, None).unwrap_err().to_string();
+    assert!(e.contains("delta_width"), "{e}");
+    let s = rung_scene(16, 1.0, Some(REDUCED_DELTA_WIDTH)).unwrap();
+    assert_eq!((s.domain.cells, s.rod[0].points, s.time.dt), (16, 50, 0.02));
+    for (n, pts, dt) in [(32, 100, 0.01), (64, 200, 0.005), (128, 400, 0.0025)] {
+        let s = rung_scene(n, 1.0, None).unwrap();
+        assert_eq!((s.domain.cells, s.rod[0].points, s.time.dt), (n, pts, dt));
+        assert_eq!(s.rod[0].delta_width, Some(0.15625));
+    }
+    let e = run_ladder(
+        &[16, 64],
+        0.1,
+        BackendKind::Cpu,
+        &GpuOptions::default(),
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("double"), "{e}");
+}
+
+/// The reduced ladder 16³/32³/64³ (n_r 50/100/200, Δt 0.02/0.01/0.005) with
+/// the δ width fixed physically at h₃₂ = 0.3125 (c/h = 1/2, 1, 2).
+///
+/// Measured on the CPU backend (f64; identical with 1 and 2 rayon threads),
+/// ratios ‖u_16 − u_32‖ / ‖u_32 − u_64‖ for (u, v, w) against the end time:
+///
+///   t = 0.25 s: 4.64  4.70 13.57      t = 0.6 s: 1.30  1.31 12.51
+///   t = 0.4 s: 10.42 10.23 12.53      t = 0.75 s: 8.53  8.28  8.57
+///   t = 0.5 s:  1.71  1.75 11.30      t = 1 s:    4.73  4.41 11.84
+///   t = 2 s:   11.10  9.93  6.05      t = 4 s:    3.18  2.92  8.15
+///   t = 8 s:    5.69  5.42  4.49
+///
+/// These are NOT near 2: the 16³ rung (ring radius 4h, 2-point δ) is outside
+/// the asymptotic range, and at these early times ‖u_16 − u_32‖ swings with
+/// the phase of the fast elastic oscillations (b = 54), so the ratio moves
+/// between 1.3 and 13.6 from one sampled time to the next; the ≈ 2 at
+/// t = 0.5 s for u and v is a coincidence of that swing, not first order.
+/// What every sample supports is that the differences shrink under
+/// refinement by a factor in [1.3, 13.6]. The band [1.2, 16] asserts that
+/// (with a small margin below the smallest measured value and above the
+/// largest), which catches a broken rung (ratio ≤ 1, NaN, or a blown-up
+/// denominator) but is not a first-order test; that is the full ladder's job
+/// (`ibrod converge --rungs 32,64,128 --end 40`).
+#[test]
+fn reduced_ladder_converges() {
+    for end in [0.5, 2.0] {
+        let r = run_ladder(
+            &[16, 32, 64],
+            end,
+            BackendKind::Cpu,
+            &GpuOptions::default(),
+            Some(REDUCED_DELTA_WIDTH),
+        )
+        .unwrap();
+        assert_eq!(r.rows.len(), 3);
+        assert_eq!(r.ratios.len(), 1);
+        let steps: Vec<u64> = r.rows.iter().map(|row| row.steps).collect();
+        let want: Vec<u64> = [0.02, 0.01, 0.005]
+            .iter()
+            .map(|dt| (end / dt).round() as u64)
+            .collect();
+        assert_eq!(steps, want);
+        let c_over_h: Vec<f64> = r.rows.iter().map(|row| row.delta_over_h).collect();
+        assert_eq!(c_over_h, [0.5, 1.0, 2.0]);
+        for row in &r.rows {
+            assert!((row.final_time - end).abs() < 1e-9, "{}", row.final_time);
+            assert!(row.wall_s > 0.0 && row.ms_per_step > 0.0 && row.sim_s_per_wall_s > 0.0);
+        }
+        assert!(r.rows[2].l2_to_next.is_none());
+        for row in &r.rows[..2] {
+            for d in row.l2_to_next.unwrap() {
+                assert!(d.is_finite() && d > 0.0, "{d}");
+            }
+        }
+        let ratio = r.ratios[0].ratio;
+        eprintln!("t = {end}: ratios {ratio:?}");
+        for q in ratio {
+            assert!(
+                (1.2..=16.0).contains(&q),
+                "t = {end}: ratio {q} outside [1.2, 16]"
+            );
+        }
+        // The report serializes (the --json output).
+        let json = serde_json::to_string(&r).unwrap();
+        assert!(json.contains("\"ratios\""));
+    }
+}
