@@ -39,31 +39,12 @@ struct Rod {
 @group(0) @binding(4) var<storage, read> u2: array<f32>;
 @group(0) @binding(5) var<storage, read_write> out: array<vec4<f32>>; // U_k at 2k, W_k at 2k+1
 
-const MAX_GROWN: u32 = 34u;
 const WG: u32 = 64u;
 
-var<workgroup> a: array<array<f32, MAX_GROWN>, 3>;
-var<workgroup> b: array<array<f32, MAX_GROWN>, 3>;
 var<workgroup> su: array<vec3<f32>, WG>;
 var<workgroup> sw: array<vec3<f32>, WG>;
 
-fn phi(r: f32) -> f32 {
-    let x = abs(r);
-    if x <= 1.0 {
-        return (3.0 - 2.0 * x + sqrt(max(1.0 + 4.0 * x - 4.0 * x * x, 0.0))) * 0.125;
-    }
-    if x < 2.0 {
-        return (5.0 - 2.0 * x - sqrt(max(-7.0 + 12.0 * x - 4.0 * x * x, 0.0))) * 0.125;
-    }
-    return 0.0;
-}
-
-fn weight(t: i32, t0: f32) -> f32 {
-    if t < 1 || t > i32(p.support) {
-        return 0.0;
-    }
-    return phi((f32(t - 1) - t0) * p.h_over_c) * p.inv_c;
-}
+// Appends delta_weights.wgsl.inc (φ and the weight tables a, b).
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
@@ -71,15 +52,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let k = wid.x + wid.y * nwg.x;
     let live = k < rod.points;
     let pt = rod.pts[min(k, rod.points - 1u)];
+    fill_weights(pt.frac, lid);
     let grown = p.support + 2u;
-    let inv_2h = 0.5 / p.h;
-    for (var q = lid; q < 3u * grown; q += WG) {
-        let d = q / grown;
-        let t = i32(q % grown);
-        let t0 = pt.frac[d];
-        a[d][t] = weight(t, t0);
-        b[d][t] = (weight(t + 1, t0) - weight(t - 1, t0)) * inv_2h;
-    }
     workgroupBarrier();
     let n = p.n;
     var acc_u = vec3<f32>(0.0);

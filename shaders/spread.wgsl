@@ -46,30 +46,9 @@ struct Rod {
 @group(0) @binding(3) var<storage, read_write> fb1: array<atomic<i32>>;
 @group(0) @binding(4) var<storage, read_write> fb2: array<atomic<i32>>;
 
-const MAX_GROWN: u32 = 34u; // MAX_SUPPORT + 2
 const WG: u32 = 64u;
 
-var<workgroup> a: array<array<f32, MAX_GROWN>, 3>; // δ weights per axis (0 on the padding nodes)
-var<workgroup> b: array<array<f32, MAX_GROWN>, 3>; // their central difference G0
-
-fn phi(r: f32) -> f32 {
-    let x = abs(r);
-    if x <= 1.0 {
-        return (3.0 - 2.0 * x + sqrt(max(1.0 + 4.0 * x - 4.0 * x * x, 0.0))) * 0.125;
-    }
-    if x < 2.0 {
-        return (5.0 - 2.0 * x - sqrt(max(-7.0 + 12.0 * x - 4.0 * x * x, 0.0))) * 0.125;
-    }
-    return 0.0;
-}
-
-// δ weight of grown-support node t (node first - 1 + t) along one axis.
-fn weight(t: i32, t0: f32) -> f32 {
-    if t < 1 || t > i32(p.support) {
-        return 0.0;
-    }
-    return phi((f32(t - 1) - t0) * p.h_over_c) * p.inv_c;
-}
+// Appends delta_weights.wgsl.inc (φ and the weight tables a, b).
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
@@ -78,15 +57,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     // Uniform control flow: every invocation of the group shares k.
     let live = k < rod.points;
     let pt = rod.pts[min(k, rod.points - 1u)];
+    fill_weights(pt.frac, lid);
     let grown = p.support + 2u;
-    let inv_2h = 0.5 / p.h;
-    for (var q = lid; q < 3u * grown; q += WG) {
-        let d = q / grown;
-        let t = i32(q % grown);
-        let t0 = pt.frac[d];
-        a[d][t] = weight(t, t0);
-        b[d][t] = (weight(t + 1, t0) - weight(t - 1, t0)) * inv_2h;
-    }
     workgroupBarrier();
     if !live {
         return;

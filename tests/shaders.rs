@@ -14,7 +14,21 @@ fn every_wgsl_file_validates() {
         if path.extension().and_then(|e| e.to_str()) != Some("wgsl") {
             continue;
         }
-        let src = std::fs::read_to_string(&path).unwrap();
+        let mut src = std::fs::read_to_string(&path).unwrap();
+        // WGSL has no includes: a kernel that names a shared part with
+        // "// Appends NAME.wgsl.inc" is compiled joined with it, so validate
+        // exactly that.
+        for line in src.clone().lines() {
+            if let Some(part) = line
+                .strip_prefix("// Appends ")
+                .and_then(|r| r.split_whitespace().next())
+            {
+                src.push_str(
+                    &std::fs::read_to_string(dir.join(part))
+                        .unwrap_or_else(|e| panic!("{}: {part}: {e}", path.display())),
+                );
+            }
+        }
         let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {
             panic!(
                 "{} does not parse:\n{}",

@@ -181,7 +181,13 @@ pub fn spread(
     support: usize,
     points: usize,
 ) -> Result<Kernel> {
-    let pipeline = ctx.pipeline("spread", include_str!("../../shaders/spread.wgsl"))?;
+    let pipeline = ctx.pipeline(
+        "spread",
+        concat!(
+            include_str!("../../shaders/spread.wgsl"),
+            include_str!("../../shaders/delta_weights.wgsl.inc")
+        ),
+    )?;
     let p = CouplingParams {
         n: b.n as u32,
         support: support as u32,
@@ -221,7 +227,10 @@ pub fn interpolate(
 ) -> Result<Kernel> {
     let pipeline = ctx.pipeline(
         "interpolate",
-        include_str!("../../shaders/interpolate.wgsl"),
+        concat!(
+            include_str!("../../shaders/interpolate.wgsl"),
+            include_str!("../../shaders/delta_weights.wgsl.inc")
+        ),
     )?;
     let p = CouplingParams {
         n: b.n as u32,

@@ -88,7 +88,10 @@ impl Pass {
 pub struct FftRealX;
 
 impl FftRealX {
-    pub const SOURCE: &'static str = include_str!("../../shaders/fft_real_x.wgsl");
+    pub const SOURCE: &'static str = concat!(
+        include_str!("../../shaders/fft_real_x.wgsl"),
+        include_str!("../../shaders/fft_stages.wgsl.inc")
+    );
 
     fn params(n: u32, inverse: bool) -> Params {
         let m = n / 2;
@@ -110,7 +113,10 @@ impl FftRealX {
 pub struct FftLines;
 
 impl FftLines {
-    pub const SOURCE: &'static str = include_str!("../../shaders/fft_lines.wgsl");
+    pub const SOURCE: &'static str = concat!(
+        include_str!("../../shaders/fft_lines.wgsl"),
+        include_str!("../../shaders/fft_stages.wgsl.inc")
+    );
 
     /// `axis` 1 (y) or 2 (z). Lines are numbered l = m_x + (N/2+1) m_other,
     /// so the lines of one workgroup are adjacent in m_x.
