@@ -196,22 +196,8 @@ fn path_for(run: &Path, step: u64) -> PathBuf {
 
 /// Every checkpoint file of a run, newest first.
 pub fn list(run: &Path) -> Vec<(u64, PathBuf)> {
-    let mut v: Vec<(u64, PathBuf)> = std::fs::read_dir(dir(run))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| {
-            let p = e.path();
-            let step = p
-                .file_name()?
-                .to_str()?
-                .strip_suffix(".ckpt")?
-                .parse()
-                .ok()?;
-            Some((step, p))
-        })
-        .collect();
-    v.sort_by_key(|c| std::cmp::Reverse(c.0));
+    let mut v = crate::output::files_by_step(&dir(run), ".ckpt");
+    v.reverse();
     v
 }
 

@@ -23,22 +23,10 @@ fn run_info(run_dir: &Path) -> Result<RunInfo> {
 /// Rod snapshots of a run, in step order.
 fn snapshots(run_dir: &Path) -> Result<Vec<(u64, PathBuf)>> {
     let dir = run_dir.join("rod");
-    let mut v: Vec<(u64, PathBuf)> = std::fs::read_dir(&dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
-        .flatten()
-        .filter_map(|e| {
-            let p = e.path();
-            let step = p
-                .file_name()?
-                .to_str()?
-                .strip_suffix(".csv")?
-                .parse()
-                .ok()?;
-            Some((step, p))
-        })
-        .collect();
-    v.sort();
-    Ok(v)
+    if !dir.is_dir() {
+        bail!("cannot list {}: not a directory", dir.display());
+    }
+    Ok(crate::output::files_by_step(&dir, ".csv"))
 }
 
 /// Draw every rod snapshot of `run_dir` into `out` (default: its frames/),

@@ -298,6 +298,28 @@ pub fn read_rod_csv(path: &Path) -> Result<(Vec<glam::DVec3>, Vec<glam::DMat3>)>
     Ok((xs, ds))
 }
 
+/// The files `<step><suffix>` in `dir` (e.g. `00000100.csv`), in step order;
+/// other names are ignored, a missing directory gives none.
+pub fn files_by_step(dir: &Path, suffix: &str) -> Vec<(u64, PathBuf)> {
+    let mut v: Vec<(u64, PathBuf)> = fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let p = e.path();
+            let step = p
+                .file_name()?
+                .to_str()?
+                .strip_suffix(suffix)?
+                .parse()
+                .ok()?;
+            Some((step, p))
+        })
+        .collect();
+    v.sort();
+    v
+}
+
 /// A filesystem-friendly slug of a scene name.
 pub fn slug(s: &str) -> String {
     let mut out = String::new();

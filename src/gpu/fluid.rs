@@ -61,6 +61,7 @@ pub struct GpuFluid {
     readback: wgpu::Buffer,
     summary_read: wgpu::Buffer,
     upload: Vec<u8>,
+    points: Vec<GpuPoint>,
     profiler: Option<Profiler>,
     last_phases: PhaseTimes,
 }
@@ -128,6 +129,7 @@ impl GpuFluid {
             readback,
             summary_read,
             upload: Vec::new(),
+            points: Vec::new(),
             profiler: None,
             last_phases: PhaseTimes::default(),
         })
@@ -232,7 +234,9 @@ impl GpuFluid {
         let delta_max = (phi_max / c).powi(3);
         let grad_max = 3f64.sqrt() * phi_max.powi(3) / (2.0 * h * c.powi(3));
         let mut bound = 0.0;
-        let mut points = Vec::new();
+        // Reused every step: the per-step host work allocates nothing.
+        let mut points = std::mem::take(&mut self.points);
+        points.clear();
         for r in rods {
             for ((x, f), t) in r.positions.iter().zip(r.force).zip(r.torque) {
                 bound += r.ds * (f.length() * delta_max + 0.5 * t.length() * grad_max);
@@ -267,7 +271,9 @@ impl GpuFluid {
         self.upload.clear();
         self.upload.extend_from_slice(bytemuck::bytes_of(&header));
         self.upload.extend_from_slice(bytemuck::cast_slice(&points));
-        points.len()
+        let count = points.len();
+        self.points = points;
+        count
     }
 
     fn pass<'e>(

@@ -172,6 +172,46 @@ struct CouplingParams {
     last: f32,
 }
 
+/// One workgroup per rod point over its grown δ support: what spreading and
+/// interpolation have in common.
+fn per_point(
+    ctx: &GpuContext,
+    label: &'static str,
+    source: &str,
+    params: CouplingParams,
+    buffers: &[&wgpu::Buffer],
+    points: usize,
+) -> Result<Kernel> {
+    let pipeline = ctx.pipeline(label, source)?;
+    let params = uniform(ctx, label, &params);
+    let mut all = vec![&params];
+    all.extend_from_slice(buffers);
+    let bind_group = bind(ctx, label, &pipeline, &all);
+    let groups = fold(
+        points as u32,
+        ctx.limits.max_compute_workgroups_per_dimension,
+    );
+    Ok(Kernel {
+        label,
+        pipeline,
+        bind_group,
+        _params: params,
+        groups,
+    })
+}
+
+fn coupling_params(b: &GridBuffers, h: f64, c: f64, support: usize, last: f32) -> CouplingParams {
+    CouplingParams {
+        n: b.n as u32,
+        support: support as u32,
+        h: h as f32,
+        inv_c: (1.0 / c) as f32,
+        h_over_c: (h / c) as f32,
+        last,
+        ..Default::default()
+    }
+}
+
 /// spread.wgsl: force and torque of every point onto f_b (53).
 pub fn spread(
     ctx: &GpuContext,
@@ -181,39 +221,19 @@ pub fn spread(
     support: usize,
     points: usize,
 ) -> Result<Kernel> {
-    let pipeline = ctx.pipeline(
-        "spread",
-        concat!(
-            include_str!("../../shaders/spread.wgsl"),
-            include_str!("../../shaders/delta_weights.wgsl.inc")
-        ),
-    )?;
-    let p = CouplingParams {
-        n: b.n as u32,
-        support: support as u32,
-        h: h as f32,
-        inv_c: (1.0 / c) as f32,
-        h_over_c: (h / c) as f32,
-        ..Default::default()
-    };
-    let params = uniform(ctx, "spread.params", &p);
-    let bind_group = bind(
+    let source = concat!(
+        include_str!("../../shaders/spread.wgsl"),
+        include_str!("../../shaders/delta_weights.wgsl.inc")
+    );
+    let params = coupling_params(b, h, c, support, 0.0);
+    per_point(
         ctx,
         "spread",
-        &pipeline,
-        &[&params, &b.rod, &b.f[0], &b.f[1], &b.f[2]],
-    );
-    let groups = fold(
-        points as u32,
-        ctx.limits.max_compute_workgroups_per_dimension,
-    );
-    Ok(Kernel {
-        label: "spread",
-        pipeline,
-        bind_group,
-        _params: params,
-        groups,
-    })
+        source,
+        params,
+        &[&b.rod, &b.f[0], &b.f[1], &b.f[2]],
+        points,
+    )
 }
 
 /// interpolate.wgsl: U and W at every point (59)-(60).
@@ -225,40 +245,19 @@ pub fn interpolate(
     support: usize,
     points: usize,
 ) -> Result<Kernel> {
-    let pipeline = ctx.pipeline(
-        "interpolate",
-        concat!(
-            include_str!("../../shaders/interpolate.wgsl"),
-            include_str!("../../shaders/delta_weights.wgsl.inc")
-        ),
-    )?;
-    let p = CouplingParams {
-        n: b.n as u32,
-        support: support as u32,
-        h: h as f32,
-        inv_c: (1.0 / c) as f32,
-        h_over_c: (h / c) as f32,
-        last: (h * h * h) as f32,
-        ..Default::default()
-    };
-    let params = uniform(ctx, "interpolate.params", &p);
-    let bind_group = bind(
+    let source = concat!(
+        include_str!("../../shaders/interpolate.wgsl"),
+        include_str!("../../shaders/delta_weights.wgsl.inc")
+    );
+    let params = coupling_params(b, h, c, support, (h * h * h) as f32);
+    per_point(
         ctx,
         "interpolate",
-        &pipeline,
-        &[&params, &b.rod, &b.u[0], &b.u[1], &b.u[2], &b.out],
-    );
-    let groups = fold(
-        points as u32,
-        ctx.limits.max_compute_workgroups_per_dimension,
-    );
-    Ok(Kernel {
-        label: "interpolate",
-        pipeline,
-        bind_group,
-        _params: params,
-        groups,
-    })
+        source,
+        params,
+        &[&b.rod, &b.u[0], &b.u[1], &b.u[2], &b.out],
+        points,
+    )
 }
 
 #[repr(C)]
