@@ -85,7 +85,7 @@ enum Command {
         /// The run directory.
         dir: PathBuf,
         /// Frames per second.
-        #[arg(long, default_value_t = 30)]
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=240))]
         fps: u32,
         /// Output file (default: DIR/movie.mp4).
         #[arg(long)]
@@ -179,7 +179,7 @@ fn main() -> ExitCode {
         Command::Movie { dir, fps, out } => {
             let output = out.unwrap_or_else(|| dir.join("movie.mp4"));
             let ffmpeg = std::env::var("IBROD_FFMPEG").unwrap_or_else(|_| "ffmpeg".into());
-            ibrod::movie::encode(&dir.join("frames"), &output, fps.max(1), &ffmpeg)
+            ibrod::movie::encode(&dir.join("frames"), &output, fps, &ffmpeg)
                 .map(|()| println!("ibrod: wrote {}", output.display()))
         }
         Command::Scenes => {
