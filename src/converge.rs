@@ -101,7 +101,7 @@ pub fn rung_scene(n: usize, end: f64, delta_width: Option<f64>) -> Result<Scene>
     }
     scene
         .validate()
-        .map_err(|p| anyhow::anyhow!("convergence rung {n}³: {}", p.join("; ")))?;
+        .map_err(|p| anyhow::anyhow!("{}", p.join("; ")))?;
     Ok(scene)
 }
 
