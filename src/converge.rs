@@ -5,7 +5,7 @@
 //! ‖u_m − u_2m‖ / ‖u_2m − u_4m‖ are reported per component (≈ 2 for first
 //! order; the paper reports 1.86–2.22 at t = 40 s).
 
-use crate::backend::{BackendKind, GpuOptions, create};
+use crate::backend::{BackendKind, GpuOptions, Precision, create};
 use crate::fluid::VectorField;
 use crate::scene::{Scene, steps_for};
 use crate::sim::Simulation;
@@ -114,6 +114,7 @@ pub struct RungRow {
     /// δ width in meshwidths (c/h).
     pub delta_over_h: f64,
     pub backend: String,
+    pub precision: Precision,
     pub steps: u64,
     pub final_time: f64,
     pub wall_s: f64,
@@ -123,12 +124,41 @@ pub struct RungRow {
     pub l2_to_next: Option<[f64; 3]>,
 }
 
+impl RungRow {
+    /// ‖u_N − u_2N‖ over all three components: the error estimate of this
+    /// rung in the speed-against-error plot.
+    pub fn error(&self) -> Option<f64> {
+        self.l2_to_next.map(norm3)
+    }
+}
+
+fn norm3(d: [f64; 3]) -> f64 {
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct RatioRow {
+    pub backend: String,
     /// The coarsest grid m of the triple m, 2m, 4m.
     pub m: usize,
     /// ‖u_m − u_2m‖ / ‖u_2m − u_4m‖ per component.
     pub ratio: [f64; 3],
+}
+
+/// The f32 GPU result against the f64 CPU result on one rung: precision
+/// error beside discretisation error.
+#[derive(Clone, Debug, Serialize)]
+pub struct PrecisionRow {
+    pub cells: usize,
+    pub f64_backend: String,
+    pub f32_backend: String,
+    /// ‖u_f32 − u_f64‖ per component on the rung's grid.
+    pub l2: [f64; 3],
+    /// The same over ‖u_f64‖ per component.
+    pub relative: [f64; 3],
+    pub f32_wall_s: f64,
+    /// ‖u_N − u_2N‖ of the f64 run on this rung, when the ladder has one.
+    pub discretization: Option<[f64; 3]>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -136,19 +166,62 @@ pub struct Report {
     pub ibrod_version: String,
     pub end: f64,
     pub length: f64,
+    /// Every rung of every backend, backend by backend.
     pub rows: Vec<RungRow>,
     pub ratios: Vec<RatioRow>,
+    pub precision: Option<PrecisionRow>,
+    /// Why there is no precision row, when there is none.
+    pub precision_note: Option<String>,
 }
 
-/// Run each rung to `end` seconds and compare the final velocities.
-/// Consecutive rungs must double (32, 64, 128: each grid's nodes lie on the
-/// next); ratios come from consecutive triples.
+/// Run one rung to the scene's end; its row and final velocity.
+fn run_rung(scene: &Scene, kind: BackendKind, gpu: &GpuOptions) -> Result<(RungRow, VectorField)> {
+    let n = scene.domain.cells;
+    let end = scene.time.end;
+    let backend = create(kind, scene, gpu).with_context(|| format!("convergence rung {n}³"))?;
+    let name = backend.describe();
+    let precision = backend.precision();
+    let mut sim = Simulation::new(scene, backend);
+    let steps = steps_for(end, scene.time.dt);
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        sim.step()
+            .with_context(|| format!("convergence rung {n}³ on {name}"))?;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let u = sim.backend.download_velocity()?;
+    let h = scene.grid().h();
+    let c = scene.rod[0].delta_width.unwrap_or(h);
+    let row = RungRow {
+        cells: n,
+        points: scene.rod[0].points,
+        dt: scene.time.dt,
+        delta_width: c,
+        delta_over_h: c / h,
+        backend: name,
+        precision,
+        steps,
+        final_time: sim.time(),
+        wall_s: wall,
+        ms_per_step: wall * 1e3 / steps.max(1) as f64,
+        sim_s_per_wall_s: sim.time() / wall,
+        l2_to_next: None,
+    };
+    Ok((row, u))
+}
+
+/// Run each rung to `end` seconds on each backend of `kinds` and compare
+/// the final velocities. Consecutive rungs must double (32, 64, 128: each
+/// grid's nodes lie on the next); ratios come from consecutive triples.
+/// With `precision`, the coarsest rung also runs on whichever of the f64
+/// CPU and f32 GPU backends `kinds` lacks, and the two are compared.
 pub fn run_ladder(
     rungs: &[usize],
     end: f64,
-    kind: BackendKind,
+    kinds: &[BackendKind],
     gpu: &GpuOptions,
     delta_width: Option<f64>,
+    precision: bool,
 ) -> Result<Report> {
     if let Some(&n) = rungs.iter().find(|n| !RUNGS.contains(n)) {
         bail!(
@@ -159,6 +232,9 @@ pub fn run_ladder(
     if rungs.len() < 2 {
         bail!("a convergence ladder needs at least two rungs (three for ratios)");
     }
+    if kinds.is_empty() {
+        bail!("no backend given");
+    }
     for w in rungs.windows(2) {
         if w[1] != 2 * w[0] {
             bail!(
@@ -167,6 +243,9 @@ pub fn run_ladder(
                 w[1]
             );
         }
+    }
+    if !(end.is_finite() && end > 0.0) {
+        bail!("--end {end}: must be a finite time > 0 s");
     }
     let scenes: Vec<Scene> = rungs
         .iter()
@@ -186,56 +265,69 @@ pub fn run_ladder(
     if scenes.iter().any(|s| s.domain.length != length) {
         bail!("the rungs' domains differ in length");
     }
-    let mut rows = Vec::new();
-    let mut fields = Vec::new();
-    for scene in &scenes {
-        let n = scene.domain.cells;
-        let backend = create(kind, scene, gpu)?;
-        let name = backend.describe();
-        let mut sim = Simulation::new(scene, backend);
-        let steps = steps_for(end, scene.time.dt);
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            sim.step()
-                .with_context(|| format!("convergence rung {n}³"))?;
-        }
-        let wall = t0.elapsed().as_secs_f64();
-        let u = sim.backend.download_velocity()?;
-        let h = scene.grid().h();
-        let c = scene.rod[0].delta_width.unwrap_or(h);
-        rows.push(RungRow {
-            cells: n,
-            points: scene.rod[0].points,
-            dt: scene.time.dt,
-            delta_width: c,
-            delta_over_h: c / h,
-            backend: name,
-            steps,
-            final_time: sim.time(),
-            wall_s: wall,
-            ms_per_step: wall * 1e3 / steps.max(1) as f64,
-            sim_s_per_wall_s: sim.time() / wall,
-            l2_to_next: None,
-        });
-        fields.push(u);
-    }
-    for i in 0..rows.len() - 1 {
-        let d = l2_common(
-            &fields[i],
-            rows[i].cells,
-            &fields[i + 1],
-            rows[i + 1].cells,
-            length,
-        )?;
-        rows[i].l2_to_next = Some(d);
-    }
+    let mut rows: Vec<RungRow> = Vec::new();
     let mut ratios = Vec::new();
-    for i in 0..rows.len().saturating_sub(2) {
-        let (a, b) = (rows[i].l2_to_next.unwrap(), rows[i + 1].l2_to_next.unwrap());
-        ratios.push(RatioRow {
-            m: rows[i].cells,
-            ratio: [a[0] / b[0], a[1] / b[1], a[2] / b[2]],
-        });
+    // The coarsest rung's field of each backend, for the precision row.
+    let mut coarsest: Vec<(Precision, usize, VectorField)> = Vec::new();
+    for &kind in kinds {
+        let first = rows.len();
+        let mut prev: Option<VectorField> = None;
+        for scene in &scenes {
+            let (row, u) = run_rung(scene, kind, gpu)?;
+            if let Some(p) = prev.take() {
+                let k = rows.len() - 1;
+                rows[k].l2_to_next = Some(l2_common(&p, rows[k].cells, &u, row.cells, length)?);
+            }
+            if rows.len() == first {
+                coarsest.push((row.precision, first, u.clone()));
+            }
+            rows.push(row);
+            prev = Some(u);
+        }
+        for i in first..rows.len().saturating_sub(2) {
+            let (a, b) = (rows[i].l2_to_next.unwrap(), rows[i + 1].l2_to_next.unwrap());
+            ratios.push(RatioRow {
+                backend: rows[i].backend.clone(),
+                m: rows[i].cells,
+                ratio: [a[0] / b[0], a[1] / b[1], a[2] / b[2]],
+            });
+        }
+    }
+    let (mut precision_row, mut precision_note) = (None, None);
+    if precision {
+        for want in [Precision::F64, Precision::F32] {
+            if coarsest.iter().any(|c| c.0 == want) {
+                continue;
+            }
+            let kind = match want {
+                Precision::F64 => BackendKind::Cpu,
+                Precision::F32 => BackendKind::Gpu,
+            };
+            match run_rung(&scenes[0], kind, gpu) {
+                Ok((row, u)) => {
+                    coarsest.push((row.precision, rows.len(), u));
+                    rows.push(row);
+                }
+                Err(e) => precision_note = Some(format!("no f32-vs-f64 row: {e:#}")),
+            }
+        }
+        let f64_run = coarsest.iter().find(|c| c.0 == Precision::F64);
+        let f32_run = coarsest.iter().find(|c| c.0 == Precision::F32);
+        if let (Some((_, i64r, u64f)), Some((_, i32r, u32f))) = (f64_run, f32_run) {
+            let n = rows[*i64r].cells;
+            let l2 = l2_common(u32f, n, u64f, n, length)?;
+            let zero = VectorField::zeros(&scenes[0].grid());
+            let size = l2_common(u64f, n, &zero, n, length)?;
+            precision_row = Some(PrecisionRow {
+                cells: n,
+                f64_backend: rows[*i64r].backend.clone(),
+                f32_backend: rows[*i32r].backend.clone(),
+                l2,
+                relative: [l2[0] / size[0], l2[1] / size[1], l2[2] / size[2]],
+                f32_wall_s: rows[*i32r].wall_s,
+                discretization: rows[*i64r].l2_to_next,
+            });
+        }
     }
     Ok(Report {
         ibrod_version: env!("CARGO_PKG_VERSION").into(),
@@ -243,17 +335,29 @@ pub fn run_ladder(
         length,
         rows,
         ratios,
+        precision: precision_row,
+        precision_note,
     })
 }
 
-/// Print the per-rung table and the ratio table (the paper's Table 4).
+/// Print the per-rung table, the ratio table (the paper's Table 4) and the
+/// precision row.
 pub fn print_report(r: &Report) {
-    println!(
+    print!("{}", report_text(r));
+}
+
+/// The text of [`print_report`].
+pub fn report_text(r: &Report) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
         "convergence study to t = {} s (domain L = {})",
         r.end, r.length
     );
-    println!(
-        "{:>5} {:>6} {:>9} {:>9} {:>5} {:>7} {:>9} {:>9} {:>9} {:>11} {:>11} {:>11}",
+    let _ = writeln!(
+        o,
+        "{:>5} {:>6} {:>9} {:>9} {:>5} {:>7} {:>9} {:>9} {:>9} {:>11} {:>11} {:>11}  backend",
         "cells",
         "points",
         "dt",
@@ -272,8 +376,9 @@ pub fn print_report(r: &Report) {
             .l2_to_next
             .map(|d| format!("{:>11.4e} {:>11.4e} {:>11.4e}", d[0], d[1], d[2]))
             .unwrap_or_else(|| format!("{:>11} {:>11} {:>11}", "-", "-", "-"));
-        println!(
-            "{:>5} {:>6} {:>9} {:>9} {:>5} {:>7} {:>9.2} {:>9.2} {:>9.4} {d}",
+        let _ = writeln!(
+            o,
+            "{:>5} {:>6} {:>9} {:>9} {:>5} {:>7} {:>9.2} {:>9.2} {:>9.4} {d}  {}",
             row.cells,
             row.points,
             row.dt,
@@ -282,42 +387,140 @@ pub fn print_report(r: &Report) {
             row.steps,
             row.wall_s,
             row.ms_per_step,
-            row.sim_s_per_wall_s
+            row.sim_s_per_wall_s,
+            row.backend
         );
     }
-    if let Some(b) = r.rows.first() {
-        println!("backend: {}", b.backend);
-    }
-    println!("(‖Δ‖: L² difference to the next finer rung on their common nodes)");
+    let _ = writeln!(
+        o,
+        "(‖Δ‖: L² difference to the next finer rung on their common nodes)"
+    );
     if r.ratios.is_empty() {
-        println!("no ratios: give three or more rungs");
-        return;
-    }
-    println!("convergence ratios ‖u_m − u_2m‖ / ‖u_2m − u_4m‖ (≈ 2 for first order):");
-    println!("{:>5} {:>9} {:>9} {:>9}", "m", "u", "v", "w");
-    for q in &r.ratios {
-        println!(
-            "{:>5} {:>9.4} {:>9.4} {:>9.4}",
-            q.m, q.ratio[0], q.ratio[1], q.ratio[2]
+        let _ = writeln!(o, "no ratios: give three or more rungs");
+    } else {
+        let _ = writeln!(
+            o,
+            "convergence ratios ‖u_m − u_2m‖ / ‖u_2m − u_4m‖ (≈ 2 for first order):"
         );
+        let _ = writeln!(o, "{:>5} {:>9} {:>9} {:>9}  backend", "m", "u", "v", "w");
+        for q in &r.ratios {
+            let _ = writeln!(
+                o,
+                "{:>5} {:>9.4} {:>9.4} {:>9.4}  {}",
+                q.m, q.ratio[0], q.ratio[1], q.ratio[2], q.backend
+            );
+        }
+    }
+    if let Some(p) = &r.precision {
+        let _ = writeln!(
+            o,
+            "precision on {}³: ‖u_f32 − u_f64‖ = {:.3e} {:.3e} {:.3e} (relative {:.2e} {:.2e} {:.2e}), {} against {}",
+            p.cells,
+            p.l2[0],
+            p.l2[1],
+            p.l2[2],
+            p.relative[0],
+            p.relative[1],
+            p.relative[2],
+            p.f32_backend,
+            p.f64_backend
+        );
+        if let Some(d) = p.discretization {
+            let _ = writeln!(
+                o,
+                "  beside the discretisation difference ‖u_{} − u_{}‖ = {:.3e} {:.3e} {:.3e}: precision is {:.1e} of it",
+                p.cells,
+                2 * p.cells,
+                d[0],
+                d[1],
+                d[2],
+                norm3(p.l2) / norm3(d)
+            );
+        }
+    }
+    if let Some(n) = &r.precision_note {
+        let _ = writeln!(o, "{n}");
+    }
+    o
+}
+
+/// The speed-against-error points: one per rung with an error estimate and
+/// backend, plus the f32-vs-f64 difference at the f32 run's wall time.
+pub fn cost_points(r: &Report) -> Vec<crate::plot::CostPoint> {
+    let mut v: Vec<crate::plot::CostPoint> = r
+        .rows
+        .iter()
+        .filter_map(|row| {
+            Some(crate::plot::CostPoint {
+                series: short_backend(&row.backend),
+                label: format!("{}³", row.cells),
+                wall_s: row.wall_s,
+                error: row.error()?,
+            })
+        })
+        .collect();
+    if let Some(p) = &r.precision {
+        v.push(crate::plot::CostPoint {
+            series: "f32 - f64 (precision)".into(),
+            label: format!("{}³", p.cells),
+            wall_s: p.f32_wall_s,
+            error: norm3(p.l2),
+        });
+    }
+    v
+}
+
+/// "cpu (f64, 2 threads)" stays; "gpu (llvmpipe (LLVM …)…, fft stockham,
+/// f32)" becomes "gpu llvmpipe f32": a legend entry, not a description.
+fn short_backend(name: &str) -> String {
+    match name.strip_prefix("gpu (") {
+        Some(rest) => {
+            let adapter = rest
+                .split(" (")
+                .next()
+                .unwrap_or(rest)
+                .trim_end_matches(')');
+            format!("gpu {adapter} f32")
+        }
+        None => name.to_string(),
     }
 }
 
-/// The `ibrod converge` command: run, print, and write JSON when asked.
+/// The `ibrod converge` command: run, print, and write converge.json and
+/// converge.png into `out`.
 pub fn run(
     rungs: &[usize],
     end: f64,
-    kind: BackendKind,
+    kinds: &[BackendKind],
     gpu: &GpuOptions,
     delta_width: Option<f64>,
-    json: Option<&Path>,
-) -> Result<()> {
-    let report = run_ladder(rungs, end, kind, gpu, delta_width)?;
-    print_report(&report);
-    if let Some(path) = json {
-        std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote {}", path.display());
+    precision: bool,
+    out: &Path,
+) -> Result<Report> {
+    // Check the directory before hours of computing, not after.
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let json = out.join("converge.json");
+    let png = out.join("converge.png");
+    for f in [&json, &png] {
+        if f.exists() {
+            bail!(
+                "{} exists; choose another --out so earlier results are kept",
+                f.display()
+            );
+        }
     }
-    Ok(())
+    let report = run_ladder(rungs, end, kinds, gpu, delta_width, precision)?;
+    print_report(&report);
+    std::fs::write(&json, serde_json::to_string_pretty(&report)? + "\n")
+        .with_context(|| format!("cannot write {}", json.display()))?;
+    println!("wrote {}", json.display());
+    let title = format!(
+        "Speed against error at t = {} s (error of N³: |u_N - u_2N|)",
+        report.end
+    );
+    match crate::plot::plot_error_vs_cost(&cost_points(&report), &title, &png) {
+        Ok(()) => println!("wrote {}", png.display()),
+        Err(e) => eprintln!("warning: no {}: {e:#}", png.display()),
+    }
+    Ok(report)
 }

@@ -7,6 +7,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod checkdt;
 pub mod checkpoint;
 pub mod converge;
 pub mod fluid;
@@ -19,6 +20,8 @@ pub mod render;
 pub mod rod;
 pub mod scene;
 pub mod sim;
+pub mod sweep;
+pub mod validate;
 pub mod vtk;
 
 pub use backend::{FluidBackend, RodCoupling, RodVelocity};

@@ -122,16 +122,86 @@ enum Command {
         /// Compare the velocity fields at this simulated time (s); the paper uses 40.
         #[arg(long, default_value_t = 40.0)]
         end: f64,
-        #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
-        backend: BackendKind,
+        /// Backends, comma separated: each runs the whole ladder (e.g. cpu,gpu).
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "auto")]
+        backend: Vec<BackendKind>,
         #[command(flatten)]
         gpu: GpuArgs,
         /// Physical δ width c for every rung (default: the scenes' h₆₄; use 0.3125 with a 16³ rung).
         #[arg(long)]
         delta_width: Option<f64>,
-        /// Also write the results as JSON.
+        /// Skip the f32 GPU against f64 CPU comparison on the coarsest rung.
+        #[arg(long)]
+        no_precision: bool,
+        /// Directory for converge.json and converge.png (default: ./runs/converge-<start time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run a scene over a grid of parameters, classify each final shape, write a table and a montage.
+    Sweep {
+        /// Base scene name or file.
+        #[arg(default_value = "quick")]
+        scene: String,
+        /// Intrinsic twists p: e.g. 1..7 or 2,3,5.
+        #[arg(long)]
+        twists: Option<String>,
+        /// Twist-to-bend modulus ratios a3/a: e.g. 1/3,2/3,1,3/2.
+        #[arg(long)]
+        twist_ratio: Option<String>,
+        /// Perturbation amplitudes ε: e.g. 0.1,0.2,0.3,0.4.
+        #[arg(long)]
+        perturbation: Option<String>,
+        /// Simulated time of every case (default: the scene's time.end).
+        #[arg(long)]
+        end: Option<f64>,
+        /// Output directory (default: ./runs/sweep-<scene>); a sweep there is continued.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+        backend: BackendKind,
+        #[command(flatten)]
+        gpu: GpuArgs,
+        /// Use a non-empty directory that holds no earlier sweep.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Find the largest stable time step of a scene by short trial runs.
+    CheckDt {
+        /// Scene name or file.
+        #[arg(default_value = "quick")]
+        scene: String,
+        /// Steps per trial.
+        #[arg(long, default_value_t = 400)]
+        steps: u64,
+        /// Bisections of the stable/unstable bracket.
+        #[arg(long, default_value_t = 3)]
+        refine: u32,
+        #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+        backend: BackendKind,
+        #[command(flatten)]
+        gpu: GpuArgs,
+        /// Also write the trials as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+    },
+    /// Run the paper's checks with this code and write VALIDATION.md (about an hour on 2 cores).
+    Validate {
+        /// Directory for the runs; completed runs found there are reused.
+        #[arg(long, default_value = "runs/validation")]
+        work: PathBuf,
+        /// The report to write.
+        #[arg(long, default_value = "VALIDATION.md")]
+        report: PathBuf,
+        /// Directory for the report's pictures.
+        #[arg(long, default_value = "assets/validation")]
+        images: PathBuf,
+        /// Every study at toy size (16³, a few steps): checks the pipeline in seconds, not the physics.
+        #[arg(long)]
+        smoke: bool,
+        #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+        backend: BackendKind,
+        #[command(flatten)]
+        gpu: GpuArgs,
     },
 }
 
@@ -211,15 +281,64 @@ fn main() -> ExitCode {
             backend,
             gpu,
             delta_width,
-            json,
+            no_precision,
+            out,
         } => ibrod::converge::run(
             &rungs,
             end,
-            backend,
+            &backend,
             &gpu.options(),
             delta_width,
+            !no_precision,
+            &out.unwrap_or_else(|| stamped("converge")),
+        )
+        .map(|_| ()),
+        Command::Sweep {
+            scene,
+            twists,
+            twist_ratio,
+            perturbation,
+            end,
+            out,
+            backend,
+            gpu,
+            force,
+        } => sweep(
+            &scene,
+            [
+                (ibrod::sweep::Param::Twists, twists),
+                (ibrod::sweep::Param::TwistRatio, twist_ratio),
+                (ibrod::sweep::Param::Perturbation, perturbation),
+            ],
+            end,
+            out,
+            backend,
+            &gpu.options(),
+            force,
+        ),
+        Command::CheckDt {
+            scene,
+            steps,
+            refine,
+            backend,
+            gpu,
+            json,
+        } => check_dt(
+            &scene,
+            steps,
+            refine,
+            backend,
+            &gpu.options(),
             json.as_deref(),
         ),
+        Command::Validate {
+            work,
+            report,
+            images,
+            smoke,
+            backend,
+            gpu,
+        } => validate(work, report, images, smoke, backend, &gpu.options()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -228,6 +347,15 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// ./runs/<name>-<start time>: a default output path that never collides
+/// with an earlier run's.
+fn stamped(name: &str) -> PathBuf {
+    let stamp = humantime::format_rfc3339_seconds(SystemTime::now())
+        .to_string()
+        .replace([':', '-'], "");
+    PathBuf::from("runs").join(format!("{name}-{}", stamp.trim_end_matches('Z')))
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -312,13 +440,7 @@ fn run(
         }
         (None, None) => scene.steps(),
     };
-    let started = SystemTime::now();
-    let out = out.unwrap_or_else(|| {
-        let stamp = humantime::format_rfc3339_seconds(started)
-            .to_string()
-            .replace([':', '-'], "");
-        PathBuf::from("runs").join(format!("{}-{}", slug(&key), stamp.trim_end_matches('Z')))
-    });
+    let out = out.unwrap_or_else(|| stamped(&slug(&key)));
     for w in scene.warnings() {
         eprintln!("warning: {w}");
     }
@@ -327,27 +449,7 @@ fn run(
     let mut dir = RunDir::create(&out, force, scene.time.dt)?;
     let mut sim = Simulation::new(&scene, fluid);
     sim.scene_key = key.clone();
-    let mut info = RunInfo {
-        ibrod_version: env!("CARGO_PKG_VERSION").into(),
-        scene_key: key.clone(),
-        scene: sim.scene.clone(),
-        backend_kind: backend,
-        backend: backend_name.clone(),
-        fft: sim.backend.fft().map(str::to_string),
-        started: humantime::format_rfc3339_seconds(started).to_string(),
-        finished: None,
-        status: "running".into(),
-        end_step: steps,
-        steps_done: 0,
-        time_reached: 0.0,
-        wall_seconds: 0.0,
-        steps_per_second: 0.0,
-        warnings: scene.warnings(),
-        initial_length: None,
-        length_drift: None,
-        resumed_at: Vec::new(),
-        crossings: Vec::new(),
-    };
+    let mut info = RunInfo::new(&key, &sim.scene, backend, sim.backend.as_ref(), steps);
     println!(
         "ibrod: scene '{key}' ({}), {steps} steps on {backend_name}",
         scene.name
@@ -477,4 +579,143 @@ fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u
         );
     }
     result
+}
+
+fn sweep(
+    scene_arg: &str,
+    axes: [(ibrod::sweep::Param, Option<String>); 3],
+    end: Option<f64>,
+    out: Option<PathBuf>,
+    backend: BackendKind,
+    gpu: &GpuOptions,
+    force: bool,
+) -> Result<()> {
+    use ibrod::sweep::{Axis, Plan};
+    let (key, scene) = Scene::load(scene_arg)?;
+    let axes = axes
+        .into_iter()
+        .filter_map(|(p, t)| t.map(|t| Axis::parse(p, &t)))
+        .collect::<Result<Vec<_>>>()?;
+    let plan = Plan::new(&key, scene, axes, end)?;
+    let dir = out.unwrap_or_else(|| ibrod::sweep::default_dir(&key));
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    println!(
+        "ibrod: sweep of '{key}', {} case(s) to t = {} s, writing to {}",
+        plan.cases().len(),
+        plan.end,
+        dir.display()
+    );
+    let mut last_log = Instant::now();
+    let mut progress = |label: &str, p: &Progress| {
+        if last_log.elapsed().as_secs_f64() >= 15.0 {
+            last_log = Instant::now();
+            eprintln!("{label}: step {}/{}  t = {:.2} s", p.step, p.steps, p.time);
+        }
+    };
+    match ibrod::sweep::run(&plan, &dir, backend, gpu, force, &STOP, &mut progress) {
+        Ok(summary) => {
+            print!("{}", ibrod::sweep::report(&summary, &dir));
+            let stopped: Vec<&str> = summary
+                .cases
+                .iter()
+                .filter(|c| c.status != "completed")
+                .map(|c| c.name.as_str())
+                .collect();
+            if stopped.is_empty() {
+                Ok(())
+            } else {
+                anyhow::bail!(
+                    "{} case(s) stopped before the end: {} (see their run.json)",
+                    stopped.len(),
+                    stopped.join(", ")
+                )
+            }
+        }
+        Err(e) if e.is::<ibrod::sim::Interrupted>() => {
+            eprintln!("ibrod: {e:#}");
+            eprintln!(
+                "ibrod: run the same command again to continue the sweep in {}",
+                dir.display()
+            );
+            std::process::exit(130);
+        }
+        Err(e) => Err(e),
+    }
+}
+
+fn check_dt(
+    scene_arg: &str,
+    steps: u64,
+    refine: u32,
+    backend: BackendKind,
+    gpu: &GpuOptions,
+    json: Option<&std::path::Path>,
+) -> Result<()> {
+    let (key, scene) = Scene::load(scene_arg)?;
+    println!(
+        "ibrod: trial runs of '{key}' ({}³, {} points), {steps} steps each, from Δt = {} s",
+        scene.domain.cells, scene.rod[0].points, scene.time.dt
+    );
+    ibrod::checkdt::print_trial_header();
+    let outcome = ibrod::checkdt::search(
+        &scene,
+        steps,
+        refine,
+        backend,
+        gpu,
+        &mut ibrod::checkdt::print_trial,
+    )?;
+    println!("{}", ibrod::checkdt::verdict(&outcome, steps));
+    if let Some(path) = json {
+        std::fs::write(path, serde_json::to_string_pretty(&outcome)? + "\n")
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn validate(
+    work: PathBuf,
+    report: PathBuf,
+    images: PathBuf,
+    smoke: bool,
+    backend: BackendKind,
+    gpu: &GpuOptions,
+) -> Result<()> {
+    use ibrod::validate::{Budget, Paths};
+    let paths = Paths {
+        work,
+        report,
+        images,
+    };
+    ibrod::validate::check_paths(&paths)?;
+    let budget = if smoke {
+        Budget::smoke()
+    } else {
+        Budget::full()
+    };
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    match ibrod::validate::run(&paths, &budget, backend, gpu, &STOP) {
+        Ok(_) => {
+            println!("ibrod: wrote {}", paths.report.display());
+            Ok(())
+        }
+        Err(e) if e.is::<ibrod::sim::Interrupted>() => {
+            eprintln!("ibrod: {e:#}");
+            eprintln!(
+                "ibrod: run the same command again to continue; completed runs in {} are reused",
+                paths.work.display()
+            );
+            std::process::exit(130);
+        }
+        Err(e) => Err(e),
+    }
 }

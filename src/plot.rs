@@ -329,3 +329,105 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
     root.present()?;
     Ok(())
 }
+
+/// One marker of the speed-against-error plot.
+#[derive(Clone, Debug)]
+pub struct CostPoint {
+    /// Series (legend entry), e.g. the backend.
+    pub series: String,
+    /// Text beside the marker, e.g. "64³".
+    pub label: String,
+    pub wall_s: f64,
+    pub error: f64,
+}
+
+/// A log-log scatter of error against wall time, one colour per series,
+/// each marker labelled: the speed-against-error picture of `ibrod converge`.
+/// Points with a non-positive or non-finite coordinate cannot go on a log
+/// axis and are left out (an error says so when none is left).
+pub fn plot_error_vs_cost(points: &[CostPoint], title: &str, png: &Path) -> Result<()> {
+    let good: Vec<&CostPoint> = points
+        .iter()
+        .filter(|p| p.wall_s.is_finite() && p.wall_s > 0.0 && p.error.is_finite() && p.error > 0.0)
+        .collect();
+    if good.is_empty() {
+        bail!("no point with a positive wall time and error to plot");
+    }
+    register_fonts()?;
+    let span = |v: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = v.fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+        // A decade-aligned range with room for the labels.
+        (lo / 2.0)..(hi * 3.0)
+    };
+    let x = span(&mut good.iter().map(|p| p.wall_s));
+    let y = span(&mut good.iter().map(|p| p.error));
+    let mut series: Vec<&str> = Vec::new();
+    for p in &good {
+        if !series.contains(&p.series.as_str()) {
+            series.push(&p.series);
+        }
+    }
+    const COLOURS: [RGBColor; 4] = [
+        RGBColor(200, 30, 30),
+        RGBColor(30, 60, 200),
+        RGBColor(0, 140, 0),
+        RGBColor(150, 0, 160),
+    ];
+    let tmp = tmp_png(png);
+    let drawn = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<()> {
+        let root = BitMapBackend::new(&tmp, (1000, 720)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x.log_scale(), y.log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time of the run [s]")
+            .y_desc("L² velocity error estimate")
+            .x_labels(6)
+            .x_label_formatter(&|v| format!("{v:.3}"))
+            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for (k, name) in series.iter().enumerate() {
+            let colour = COLOURS[k % COLOURS.len()];
+            let pts: Vec<&&CostPoint> = good.iter().filter(|p| p.series == *name).collect();
+            let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.wall_s, p.error)).collect();
+            chart.draw_series(LineSeries::new(line.clone(), colour.stroke_width(1)))?;
+            chart
+                .draw_series(line.iter().map(|&xy| Circle::new(xy, 6, colour.filled())))?
+                .label(name.to_string())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 6, colour.filled()));
+            for p in pts {
+                chart.draw_series(std::iter::once(Text::new(
+                    p.label.clone(),
+                    (p.wall_s * 1.12, p.error),
+                    ("sans-serif", 16).into_font().color(&colour),
+                )))?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .label_font(("sans-serif", 16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    }))
+    .unwrap_or_else(|_| Err(anyhow!("plotting library panicked")));
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e.context(format!("cannot draw {}", png.display())));
+    }
+    std::fs::rename(&tmp, png)
+        .with_context(|| format!("cannot rename {} to {}", tmp.display(), png.display()))
+}

@@ -296,6 +296,10 @@ fn seed_tracers(rod: &Rod, c: f64, count: usize) -> Vec<DVec3> {
         .collect()
 }
 
+/// The paper keeps the rod length within 2% (section 5); a run that drifts
+/// further warns.
+pub const MAX_LENGTH_DRIFT: f64 = 0.02;
+
 /// run.json.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunInfo {
@@ -330,6 +334,40 @@ pub struct RunInfo {
     /// diagnostic rows, so the rod passed through itself in between.
     #[serde(default)]
     pub crossings: Vec<Crossing>,
+}
+
+impl RunInfo {
+    /// The record of a fresh run of `scene` (key `scene_key`) to `end_step`
+    /// on `backend`, started now.
+    pub fn new(
+        scene_key: &str,
+        scene: &Scene,
+        backend_kind: crate::backend::BackendKind,
+        backend: &dyn FluidBackend,
+        end_step: u64,
+    ) -> RunInfo {
+        RunInfo {
+            ibrod_version: env!("CARGO_PKG_VERSION").into(),
+            scene_key: scene_key.into(),
+            scene: scene.resolved(),
+            backend_kind,
+            backend: backend.describe(),
+            fft: backend.fft().map(str::to_string),
+            started: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
+            finished: None,
+            status: "running".into(),
+            end_step,
+            steps_done: 0,
+            time_reached: 0.0,
+            wall_seconds: 0.0,
+            steps_per_second: 0.0,
+            warnings: scene.warnings(),
+            initial_length: None,
+            length_drift: None,
+            resumed_at: Vec::new(),
+            crossings: Vec::new(),
+        }
+    }
 }
 
 /// One detected self-crossing.
@@ -503,6 +541,18 @@ pub fn run(
     info.wall_seconds = wall;
     info.steps_per_second = if wall > 0.0 { done as f64 / wall } else { 0.0 };
     info.length_drift = info.initial_length.map(|l0| (sim.rod.length() - l0) / l0);
+    if let Some(d) = info.length_drift
+        && d.abs() > MAX_LENGTH_DRIFT
+    {
+        let w = format!(
+            "the rod length changed by {:+.2}% (the paper keeps it within {}%): the rod is stretched more than \
+             the model resolves; use more points, a smaller time.dt or a larger stretch_modulus",
+            d * 100.0,
+            MAX_LENGTH_DRIFT * 100.0
+        );
+        eprintln!("warning: {w}");
+        info.warnings.push(w);
+    }
     info.status = match &result {
         Ok(()) => "completed".into(),
         Err(e) if e.is::<Interrupted>() => format!("interrupted: {e:#}"),

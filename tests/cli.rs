@@ -428,3 +428,225 @@ fn frames_fields_paraview_plot_render_and_movie() {
         );
     }
 }
+
+#[test]
+fn sweep_writes_a_table_per_case_and_continues_where_it_stopped() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), &tiny_scene(0.01, 0.1));
+    let out = tmp.path().join("sweep");
+    let args = |extra: &[&str]| {
+        let mut v = vec![
+            "sweep",
+            scene.to_str().unwrap(),
+            "--twists",
+            "1..2",
+            "--twist-ratio",
+            "2/3,3/2",
+            "--end",
+            "0.05",
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        v.extend_from_slice(extra);
+        v.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let o = ibrod()
+        .args(args(&[]))
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for case in [
+        "p1_ratio0.6667",
+        "p1_ratio1.5",
+        "p2_ratio0.6667",
+        "p2_ratio1.5",
+    ] {
+        assert!(out.join(case).join("run.json").is_file(), "{case}");
+        assert!(out.join(case).join("diagnostics.csv").is_file(), "{case}");
+    }
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.starts_with("| p \\ a3/a | 2/3 | 3/2 |"), "{md}");
+    assert_eq!(md.lines().count(), 4, "{md}");
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    assert!(out.join("montage.png").is_file());
+    assert!(stdout.contains("[4/4]"), "{stdout}");
+    // Again: every case is reused.
+    let o = ibrod()
+        .args(args(&[]))
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    assert_eq!(
+        stdout.matches("reusing the completed run").count(),
+        4,
+        "{stdout}"
+    );
+    // A directory that is not a sweep's is refused.
+    let other = tmp.path().join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("keep.txt"), "x").unwrap();
+    let o = ibrod()
+        .args([
+            "sweep",
+            "quick",
+            "--twists",
+            "1",
+            "--out",
+            other.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no sweep.json"), "{err}");
+    // Bad lists name the flag and the item.
+    let o = ibrod()
+        .args(["sweep", "quick", "--twist-ratio", "1/3,zero"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--twist-ratio") && err.contains("'zero'"),
+        "{err}"
+    );
+}
+
+#[test]
+fn check_dt_prints_trials_and_a_verdict() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_scene(tmp.path(), &tiny_scene(0.02, 0.1));
+    let json = tmp.path().join("dt.json");
+    let o = ibrod()
+        .args([
+            "check-dt",
+            scene.to_str().unwrap(),
+            "--steps",
+            "40",
+            "--refine",
+            "1",
+            "--backend",
+            "cpu",
+            "--json",
+            json.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("largest stable Δt"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let good = v["stable_dt"].as_f64().unwrap();
+    let bad = v["unstable_dt"].as_f64().unwrap();
+    assert!(good >= 0.02 && bad > good, "{v}");
+    let o = ibrod()
+        .args(["check-dt", "quick", "--steps", "3"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("at least 10 steps"));
+}
+
+#[test]
+fn converge_writes_json_and_plot_and_keeps_earlier_results() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("cv");
+    let args = [
+        "converge",
+        "--rungs",
+        "16,32",
+        "--end",
+        "0.1",
+        "--delta-width",
+        "0.3125",
+        "--backend",
+        "cpu",
+        "--no-precision",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = ibrod().args(args).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("converge.json")).unwrap()).unwrap();
+    assert_eq!(v["rows"].as_array().unwrap().len(), 2);
+    assert!(v["precision"].is_null());
+    assert!(out.join("converge.png").is_file());
+    // A second run into the same directory would overwrite: refused.
+    let o = ibrod().args(args).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("exists"));
+}
+
+#[test]
+fn validate_smoke_writes_every_section() {
+    let tmp = tempfile::tempdir().unwrap();
+    let report = tmp.path().join("VALIDATION.md");
+    let images = tmp.path().join("img");
+    let o = ibrod()
+        .args([
+            "validate",
+            "--smoke",
+            "--backend",
+            "cpu",
+            "--work",
+            tmp.path().join("runs").to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+            "--images",
+            images.to_str().unwrap(),
+        ])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let md = std::fs::read_to_string(&report).unwrap();
+    for section in [
+        "## Michell's criterion and Figure 7",
+        "## Figure 3",
+        "## Figures 4, 5, 6",
+        "## Figure 8",
+        "## Figure 9",
+        "## Rod length",
+        "## Convergence",
+        "Machine:",
+        "Smoke run",
+    ] {
+        assert!(md.contains(section), "missing {section}");
+    }
+    for img in [
+        "fig7-montage.png",
+        "fig8-montage.png",
+        "fig3-final.png",
+        "fig4-final.png",
+    ] {
+        assert!(images.join(img).is_file(), "{img}");
+        assert!(md.contains(&format!("img/{img}")), "{img} not linked");
+    }
+}

@@ -106,9 +106,10 @@ fn rung_scenes() {
     let e = run_ladder(
         &[16, 64],
         0.1,
-        BackendKind::Cpu,
+        &[BackendKind::Cpu],
         &GpuOptions::default(),
         None,
+        false,
     )
     .unwrap_err()
     .to_string();
@@ -144,12 +145,14 @@ fn reduced_ladder_converges() {
         let r = run_ladder(
             &[16, 32, 64],
             end,
-            BackendKind::Cpu,
+            &[BackendKind::Cpu],
             &GpuOptions::default(),
             Some(REDUCED_DELTA_WIDTH),
+            false,
         )
         .unwrap();
         assert_eq!(r.rows.len(), 3);
+        assert!(r.precision.is_none());
         assert_eq!(r.ratios.len(), 1);
         let steps: Vec<u64> = r.rows.iter().map(|row| row.steps).collect();
         let want: Vec<u64> = [0.02, 0.01, 0.005]
@@ -181,4 +184,67 @@ fn reduced_ladder_converges() {
         let json = serde_json::to_string(&r).unwrap();
         assert!(json.contains("\"ratios\""));
     }
+}
+
+/// The f32 GPU run against the f64 CPU run on the coarsest rung, and the
+/// speed-against-error points. Measured on lavapipe (Stockham FFT) at 16³
+/// to t = 0.5 s: ‖u_f32 − u_f64‖ / ‖u_f64‖ = 4.3e-6, 4.4e-6, 1.3e-6 per
+/// component, 2.6e-6 of the 16³–32³ discretisation difference; the bounds
+/// are 10× those.
+#[test]
+fn precision_row_and_cost_points() {
+    let r = run_ladder(
+        &[16, 32],
+        0.5,
+        &[BackendKind::Cpu],
+        &GpuOptions::default(),
+        Some(REDUCED_DELTA_WIDTH),
+        true,
+    )
+    .unwrap();
+    assert!(r.precision_note.is_none(), "{:?}", r.precision_note);
+    // The ladder's two CPU rungs and the GPU run of the coarsest one.
+    assert_eq!(r.rows.len(), 3);
+    assert_eq!(r.rows[2].cells, 16);
+    assert_eq!(r.rows[2].precision, ibrod::backend::Precision::F32);
+    let p = r.precision.as_ref().expect("precision row");
+    assert_eq!(p.cells, 16);
+    for q in p.relative {
+        assert!(q > 0.0 && q < 5e-5, "relative f32 error {q}");
+    }
+    let d = p.discretization.expect("16³ has a finer rung");
+    let ratio = p.l2.iter().map(|x| x * x).sum::<f64>().sqrt()
+        / d.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(
+        ratio < 3e-5,
+        "precision error is {ratio} of the discretisation error"
+    );
+    let pts = ibrod::converge::cost_points(&r);
+    // One point per rung with a finer neighbour, plus the precision point.
+    assert_eq!(pts.len(), 2, "{pts:?}");
+    assert_eq!(pts[0].label, "16³");
+    assert!(pts.iter().all(|q| q.wall_s > 0.0 && q.error > 0.0));
+    let tmp = tempfile::tempdir().unwrap();
+    let png = tmp.path().join("cost.png");
+    ibrod::plot::plot_error_vs_cost(&pts, "test", &png).unwrap();
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (1000, 720));
+    let text = ibrod::converge::report_text(&r);
+    assert!(text.contains("precision on 16³"), "{text}");
+}
+
+#[test]
+fn cost_plot_rejects_points_a_log_axis_cannot_show() {
+    let tmp = tempfile::tempdir().unwrap();
+    let pts = [ibrod::plot::CostPoint {
+        series: "cpu".into(),
+        label: "32³".into(),
+        wall_s: 0.0,
+        error: 1.0,
+    }];
+    let e = ibrod::plot::plot_error_vs_cost(&pts, "t", &tmp.path().join("x.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("positive"), "{e}");
+    assert!(!tmp.path().join("x.png").exists());
 }

@@ -1,0 +1,224 @@
+//! `ibrod check-dt`: the largest stable Δt of a scene, found by short trial
+//! runs. The rod update is explicit, so above some Δt the stiff stretch and
+//! shear modes of the rod grow each step; the fluid adds the CFL bound. A
+//! trial is unstable when it stops (non-finite state, CFL > 1) or when the
+//! total energy, which the viscous system can only dissipate, grows.
+
+use crate::backend::{BackendKind, GpuOptions, create};
+use crate::scene::Scene;
+use crate::sim::Simulation;
+use anyhow::{Result, ensure};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Total energy (elastic + kinetic) may exceed its initial value by this
+/// fraction before a trial counts as unstable: the IB discretisation is not
+/// exactly dissipative, and stable runs of the built-in scenes stay below
+/// 1e-3 of growth; an instability grows without bound.
+pub const ENERGY_GROWTH: f64 = 0.02;
+
+/// One trial run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Trial {
+    pub dt: f64,
+    pub steps: u64,
+    pub stable: bool,
+    /// Why it is unstable, or "" when stable.
+    pub reason: String,
+    /// max over the trial of (E − E0) / E0, E = elastic + kinetic.
+    pub energy_growth: f64,
+    pub max_cfl: f64,
+    pub length_drift: f64,
+    pub wall_s: f64,
+}
+
+/// The search's outcome.
+#[derive(Clone, Debug, Serialize)]
+pub struct Outcome {
+    pub scene_dt: f64,
+    /// The largest Δt found stable.
+    pub stable_dt: Option<f64>,
+    /// The smallest Δt found unstable.
+    pub unstable_dt: Option<f64>,
+    pub trials: Vec<Trial>,
+}
+
+/// Run `steps` steps of `scene` with time step `dt` and judge stability.
+pub fn trial(
+    scene: &Scene,
+    dt: f64,
+    steps: u64,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+) -> Result<Trial> {
+    let mut s = scene.clone();
+    s.time.dt = dt;
+    s.time.end = dt * steps as f64;
+    let backend = create(kind, &s, gpu)?;
+    let mut sim = Simulation::new(&s, backend);
+    let d0 = sim.diagnostics();
+    let e0 = d0.elastic_energy + d0.kinetic_energy;
+    let mut out = Trial {
+        dt,
+        steps,
+        stable: true,
+        reason: String::new(),
+        energy_growth: 0.0,
+        max_cfl: 0.0,
+        length_drift: 0.0,
+        wall_s: 0.0,
+    };
+    let every = s.output.diagnostics_every.max(1);
+    let t0 = Instant::now();
+    for k in 1..=steps {
+        if let Err(e) = sim.step() {
+            out.stable = false;
+            out.reason = e.what;
+            break;
+        }
+        if k % every != 0 && k != steps {
+            continue;
+        }
+        let d = sim.diagnostics();
+        let e = d.elastic_energy + d.kinetic_energy;
+        out.max_cfl = out.max_cfl.max(d.cfl);
+        out.length_drift = (d.length - d0.length) / d0.length;
+        if !(e.is_finite() && d.length.is_finite()) {
+            out.stable = false;
+            out.reason = "the state became non-finite".into();
+            break;
+        }
+        out.energy_growth = out.energy_growth.max((e - e0) / e0.max(f64::MIN_POSITIVE));
+        if d.cfl > 1.0 {
+            out.stable = false;
+            out.reason = format!("CFL max|u| Δt / h = {:.2} > 1", d.cfl);
+            break;
+        }
+        if out.energy_growth > ENERGY_GROWTH {
+            out.stable = false;
+            out.reason = format!(
+                "the energy grew by {:.1}% (a viscous system only loses energy)",
+                out.energy_growth * 100.0
+            );
+            break;
+        }
+    }
+    out.wall_s = t0.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// Double Δt from the scene's value until a trial is unstable (or halve it
+/// until one is stable), then bisect the bracket `refine` times
+/// (geometrically). Every trial runs `steps` steps; `report` sees each.
+pub fn search(
+    scene: &Scene,
+    steps: u64,
+    refine: u32,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    report: &mut dyn FnMut(&Trial),
+) -> Result<Outcome> {
+    ensure!(
+        steps >= 10,
+        "--steps {steps}: a trial needs at least 10 steps to show an instability"
+    );
+    ensure!(refine <= 10, "--refine {refine}: at most 10 bisections");
+    let dt0 = scene.time.dt;
+    let mut trials = Vec::new();
+    let mut run = |dt: f64, trials: &mut Vec<Trial>| -> Result<bool> {
+        let t = trial(scene, dt, steps, kind, gpu)?;
+        report(&t);
+        let ok = t.stable;
+        trials.push(t);
+        Ok(ok)
+    };
+    let (mut good, mut bad) = (None, None);
+    if run(dt0, &mut trials)? {
+        good = Some(dt0);
+        let mut dt = dt0;
+        for _ in 0..8 {
+            dt *= 2.0;
+            if run(dt, &mut trials)? {
+                good = Some(dt);
+            } else {
+                bad = Some(dt);
+                break;
+            }
+        }
+    } else {
+        bad = Some(dt0);
+        let mut dt = dt0;
+        for _ in 0..10 {
+            dt /= 2.0;
+            if run(dt, &mut trials)? {
+                good = Some(dt);
+                break;
+            }
+            bad = Some(dt);
+        }
+    }
+    if let (Some(mut g), Some(mut b)) = (good, bad) {
+        for _ in 0..refine {
+            let mid = (g * b).sqrt();
+            if run(mid, &mut trials)? {
+                g = mid;
+            } else {
+                b = mid;
+            }
+        }
+        good = Some(g);
+        bad = Some(b);
+    }
+    Ok(Outcome {
+        scene_dt: dt0,
+        stable_dt: good,
+        unstable_dt: bad,
+        trials,
+    })
+}
+
+/// The verdict a user reads.
+pub fn verdict(o: &Outcome, steps: u64) -> String {
+    match (o.stable_dt, o.unstable_dt) {
+        (Some(g), Some(b)) => format!(
+            "largest stable Δt ≈ {g:.4e} s (unstable at {b:.4e} s) over {steps}-step trials; the scene uses \
+             {:.4e} s, {:.2}× below it. Pick Δt ≤ {:.4e} s for a margin of 2 (longer runs can reach \
+             states that are stiffer than the start).",
+            o.scene_dt,
+            g / o.scene_dt,
+            g / 2.0
+        ),
+        (Some(g), None) => format!(
+            "every trial up to Δt = {g:.4e} s ({:.0}× the scene's) was stable over {steps} steps; accuracy, \
+             not stability, limits Δt here",
+            g / o.scene_dt
+        ),
+        (None, Some(b)) => format!(
+            "no stable Δt found down to {b:.4e} s: the scene is unstable for another reason (check the moduli \
+             and the number of points)"
+        ),
+        (None, None) => "no trial ran".into(),
+    }
+}
+
+/// Print the trial table.
+pub fn print_trial_header() {
+    println!(
+        "{:>11} {:>6} {:>8} {:>10} {:>8} {:>10} {:>8}  reason",
+        "dt", "steps", "stable", "ΔE/E0", "max CFL", "ΔL/L", "wall s"
+    );
+}
+
+pub fn print_trial(t: &Trial) {
+    println!(
+        "{:>11.4e} {:>6} {:>8} {:>10.2e} {:>8.3} {:>10.2e} {:>8.2}  {}",
+        t.dt,
+        t.steps,
+        if t.stable { "yes" } else { "no" },
+        t.energy_growth,
+        t.max_cfl,
+        t.length_drift,
+        t.wall_s,
+        t.reason
+    );
+}

@@ -1,0 +1,944 @@
+//! `ibrod sweep`: one scene over a grid of parameters (the paper's Figures 7
+//! and 8). Each case is an ordinary run in its own directory; its final
+//! centreline is classified (still a circle, growing, or buckled, with the
+//! number of self-contact regions and Wr) and set against Michell's
+//! criterion; the sweep writes a summary table and a montage of the final
+//! shapes (rows and columns are the swept parameters).
+
+use crate::backend::{BackendKind, GpuOptions, create};
+use crate::output::{RunDir, files_by_step, read_rod_csv};
+use crate::render::{Frame, Renderer, RodView, draw_text, text_size};
+use crate::rod::topology;
+use crate::scene::Scene;
+use crate::sim::{Progress, RunInfo, Simulation};
+use anyhow::{Context, Result, bail, ensure};
+use glam::{DMat3, DVec3};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// A parameter a sweep can vary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Param {
+    /// The intrinsic twist p (`rod.twists`).
+    Twists,
+    /// a3/a: `rod.twist_modulus` = ratio × `rod.bend_modulus`.
+    TwistRatio,
+    /// ε of (21)-(22) (`rod.perturbation`).
+    Perturbation,
+}
+
+impl Param {
+    /// Short name in tables and captions.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Param::Twists => "p",
+            Param::TwistRatio => "a3/a",
+            Param::Perturbation => "eps",
+        }
+    }
+
+    fn flag(self) -> &'static str {
+        match self {
+            Param::Twists => "--twists",
+            Param::TwistRatio => "--twist-ratio",
+            Param::Perturbation => "--perturbation",
+        }
+    }
+
+    /// Set this parameter of the scene's rod.
+    fn apply(self, scene: &mut Scene, v: f64) {
+        let r = &mut scene.rod[0];
+        match self {
+            Param::Twists => r.twists = v as i32,
+            Param::TwistRatio => r.twist_modulus = v * r.bend_modulus,
+            Param::Perturbation => r.perturbation = v,
+        }
+    }
+}
+
+/// The values one parameter takes, with the labels the user wrote.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    pub param: Param,
+    pub values: Vec<f64>,
+    pub labels: Vec<String>,
+}
+
+/// At most this many values per axis (a sweep of more is a typo).
+pub const MAX_VALUES: usize = 64;
+
+impl Axis {
+    /// Parse a list such as `1..7`, `1/3,2/3,1,3/2` or `0.1,0.25`: items
+    /// separated by commas, each a number, a fraction `n/d`, or an inclusive
+    /// integer range `a..b`.
+    pub fn parse(param: Param, text: &str) -> Result<Axis> {
+        let flag = param.flag();
+        let mut values = Vec::new();
+        let mut labels = Vec::new();
+        for item in text.split(',').map(str::trim) {
+            ensure!(
+                !item.is_empty(),
+                "{flag} {text}: empty item; write values separated by commas, e.g. 1..7 or 1/3,2/3,1"
+            );
+            if let Some((a, b)) = item.split_once("..") {
+                let int = |s: &str| {
+                    s.trim().parse::<i64>().map_err(|_| {
+                        anyhow::anyhow!("{flag} {text}: '{item}' is not an integer range a..b")
+                    })
+                };
+                let (a, b) = (int(a)?, int(b)?);
+                ensure!(
+                    a <= b,
+                    "{flag} {text}: range {a}..{b} is empty (it is inclusive and needs a ≤ b)"
+                );
+                ensure!(
+                    b - a < MAX_VALUES as i64,
+                    "{flag} {text}: range {a}..{b} has more than {MAX_VALUES} values"
+                );
+                for v in a..=b {
+                    values.push(v as f64);
+                    labels.push(v.to_string());
+                }
+            } else {
+                let v = match item.split_once('/') {
+                    Some((n, d)) => {
+                        let num = |s: &str| {
+                            s.trim().parse::<f64>().map_err(|_| {
+                                anyhow::anyhow!("{flag} {text}: '{item}' is not a fraction n/d")
+                            })
+                        };
+                        let (n, d) = (num(n)?, num(d)?);
+                        ensure!(d != 0.0, "{flag} {text}: '{item}' divides by zero");
+                        n / d
+                    }
+                    None => item
+                        .parse::<f64>()
+                        .map_err(|_| anyhow::anyhow!("{flag} {text}: '{item}' is not a number"))?,
+                };
+                values.push(v);
+                labels.push(item.to_string());
+            }
+        }
+        ensure!(
+            values.len() <= MAX_VALUES,
+            "{flag} {text}: more than {MAX_VALUES} values"
+        );
+        for (v, l) in values.iter().zip(&labels) {
+            ensure!(v.is_finite(), "{flag} {text}: '{l}' is not finite");
+            match param {
+                Param::Twists => ensure!(
+                    v.fract() == 0.0,
+                    "{flag} {text}: '{l}' is not an integer (a closed ring needs a whole number of twists)"
+                ),
+                Param::TwistRatio => ensure!(
+                    *v > 0.0,
+                    "{flag} {text}: '{l}' must be > 0 (a3 = ratio × a)"
+                ),
+                Param::Perturbation => {}
+            }
+        }
+        for (i, v) in values.iter().enumerate() {
+            ensure!(
+                !values[..i].contains(v),
+                "{flag} {text}: '{}' is given twice",
+                labels[i]
+            );
+        }
+        Ok(Axis {
+            param,
+            values,
+            labels,
+        })
+    }
+}
+
+/// What a final centreline looks like.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum State {
+    /// Within `CIRCLE_TOLERANCE` of a plane circle and not growing.
+    Circle,
+    /// Still near the circle, but Wr grew by `GROWTH_FACTOR` or more over
+    /// the second half of the run: an unstable ring that has not buckled yet
+    /// (run longer).
+    Growing,
+    /// Far from the circle: the ring has buckled (coiled).
+    Buckled,
+}
+
+impl State {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            State::Circle => "circle",
+            State::Growing => "growing",
+            State::Buckled => "buckled",
+        }
+    }
+}
+
+/// A centreline farther than this from its best-fit circle (as a fraction
+/// of that circle's radius) has buckled. The stable rings of the paper's
+/// parameters stayed within 2e-4 of the circle in our runs (32³, t = 80 s);
+/// coiled ones are O(1) away.
+pub const CIRCLE_TOLERANCE: f64 = 0.1;
+/// |Wr| grew at least this much over the second half of the run.
+pub const GROWTH_FACTOR: f64 = 4.0;
+/// And is at least this large (below it, Wr is round-off of a circle: 1e-9
+/// for the stable rings we measured).
+pub const GROWTH_FLOOR: f64 = 1e-4;
+
+/// The classification of one final state.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Class {
+    pub state: State,
+    /// Connected regions of self-contact: sets of point pairs (i, j), not
+    /// neighbours along the rod, closer than the contact distance.
+    pub contacts: usize,
+    pub writhe: f64,
+    /// max distance of a point from the best-fit circle / its radius.
+    pub deviation: f64,
+    pub min_distance: f64,
+}
+
+/// The largest distance of a point of the closed curve `x` from its
+/// best-fit plane circle, relative to the circle's radius. The plane's
+/// normal is the curve's vector area; a curve enclosing no area (a
+/// figure-eight) gets infinity.
+pub fn circle_deviation(x: &[DVec3]) -> f64 {
+    let n = x.len();
+    if n < 3 {
+        return f64::INFINITY;
+    }
+    let c = x.iter().copied().sum::<DVec3>() / n as f64;
+    let area: DVec3 = (0..n)
+        .map(|i| 0.5 * (x[i] - c).cross(x[(i + 1) % n] - c))
+        .sum();
+    let scale = x.iter().map(|p| (*p - c).length_squared()).sum::<f64>() / n as f64;
+    // NaN coordinates fail this too.
+    if area.length().is_nan() || area.length() <= 1e-12 * scale {
+        return f64::INFINITY;
+    }
+    let normal = area.normalize();
+    let rho: Vec<f64> = x
+        .iter()
+        .map(|p| {
+            let d = *p - c;
+            (d - d.dot(normal) * normal).length()
+        })
+        .collect();
+    let r = rho.iter().sum::<f64>() / n as f64;
+    x.iter()
+        .zip(&rho)
+        .map(|(p, &q)| {
+            let out = (*p - c).dot(normal);
+            (out * out + (q - r) * (q - r)).sqrt() / r
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Count the connected regions of self-contact of the closed curve `x`:
+/// pairs (i, j) more than `skip` points apart along the curve and closer
+/// than `distance`; two pairs belong to one region when both indices differ
+/// by at most one (cyclically), so a plectoneme's strands wound along each
+/// other are one region and the separate touch points of a clover are
+/// several.
+pub fn contact_regions(x: &[DVec3], skip: usize, distance: f64) -> usize {
+    let n = x.len();
+    let sep = |i: usize, j: usize| {
+        let d = i.abs_diff(j);
+        d.min(n - d)
+    };
+    let mut close = vec![false; n * n];
+    for i in 0..n {
+        for j in i + 1..n {
+            if sep(i, j) > skip && x[i].distance(x[j]) < distance {
+                close[i * n + j] = true;
+            }
+        }
+    }
+    let canon = |i: usize, j: usize| if i < j { (i, j) } else { (j, i) };
+    let mut seen = vec![false; n * n];
+    let mut regions = 0;
+    let mut stack = Vec::new();
+    for start in 0..n * n {
+        if !close[start] || seen[start] {
+            continue;
+        }
+        regions += 1;
+        seen[start] = true;
+        stack.push(start);
+        while let Some(k) = stack.pop() {
+            let (i, j) = (k / n, k % n);
+            for di in [n - 1, 0, 1] {
+                for dj in [n - 1, 0, 1] {
+                    let (a, b) = canon((i + di) % n, (j + dj) % n);
+                    let m = a * n + b;
+                    if a != b && close[m] && !seen[m] {
+                        seen[m] = true;
+                        stack.push(m);
+                    }
+                }
+            }
+        }
+    }
+    regions
+}
+
+/// Classify the final centreline `x`, given |Wr| at the middle of the run
+/// (for telling a growing instability from a settled circle). `skip` and
+/// `contact_distance` are as in [`contact_regions`].
+pub fn classify(x: &[DVec3], writhe_mid: f64, skip: usize, contact_distance: f64) -> Class {
+    let deviation = circle_deviation(x);
+    let writhe = topology::writhe(x);
+    let state = if deviation.is_nan() || deviation >= CIRCLE_TOLERANCE {
+        State::Buckled
+    } else if writhe.abs() >= GROWTH_FLOOR && writhe.abs() >= GROWTH_FACTOR * writhe_mid.abs() {
+        State::Growing
+    } else {
+        State::Circle
+    };
+    Class {
+        state,
+        contacts: contact_regions(x, skip, contact_distance),
+        writhe,
+        deviation,
+        min_distance: topology::min_distance(x, skip),
+    }
+}
+
+/// Michell's criterion for the twisted ring: the circle is unstable when
+/// |p| > √3 a/a3 (section 5).
+pub fn michell_unstable(twists: i32, bend: f64, twist_modulus: f64) -> bool {
+    f64::from(twists.abs()) > 3f64.sqrt() * bend / twist_modulus
+}
+
+/// One case of a sweep and what became of it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CaseResult {
+    /// Directory name under the sweep directory.
+    pub name: String,
+    pub row: usize,
+    pub col: usize,
+    pub twists: i32,
+    pub twist_ratio: f64,
+    pub perturbation: f64,
+    /// What Michell's criterion predicts: "stable" or "unstable".
+    pub michell: String,
+    /// run.json's status: "completed" or "stopped: …".
+    pub status: String,
+    pub time: f64,
+    pub class: Option<Class>,
+    pub length_drift: Option<f64>,
+    pub crossings: usize,
+    pub wall_s: f64,
+}
+
+impl CaseResult {
+    /// Whether the classified state agrees with Michell (growing counts as
+    /// unstable); None when the run did not finish.
+    pub fn agrees(&self) -> Option<bool> {
+        let c = self.class?;
+        (self.status == "completed")
+            .then(|| (c.state != State::Circle) == (self.michell == "unstable"))
+    }
+}
+
+/// sweep.json: the plan and every case.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    pub ibrod_version: String,
+    pub scene_key: String,
+    pub base: Scene,
+    pub rows: Option<Axis>,
+    pub cols: Axis,
+    pub end: f64,
+    pub backend: String,
+    pub cases: Vec<CaseResult>,
+}
+
+/// What to sweep and how.
+pub struct Plan {
+    pub scene_key: String,
+    pub base: Scene,
+    /// One axis (a single row) or two (rows, columns).
+    pub rows: Option<Axis>,
+    pub cols: Axis,
+    pub end: f64,
+}
+
+impl Plan {
+    /// Rows are the first of the given axes (in the order twists,
+    /// twist-ratio, perturbation) when two are given; one axis is one row.
+    pub fn new(scene_key: &str, base: Scene, axes: Vec<Axis>, end: Option<f64>) -> Result<Plan> {
+        let end = end.unwrap_or(base.time.end);
+        ensure!(
+            end.is_finite() && end >= base.time.dt,
+            "--end {end}: must be a finite time of at least one time step ({} s)",
+            base.time.dt
+        );
+        let mut axes = axes.into_iter();
+        let (rows, cols) = match (axes.next(), axes.next(), axes.next()) {
+            (None, _, _) => {
+                bail!(
+                    "nothing to sweep: give one or two of --twists, --twist-ratio, --perturbation"
+                )
+            }
+            (Some(a), None, _) => (None, a),
+            (Some(a), Some(b), None) => (Some(a), b),
+            _ => bail!(
+                "three parameters given: a sweep varies one or two (rows and columns of the montage)"
+            ),
+        };
+        let plan = Plan {
+            scene_key: scene_key.into(),
+            base,
+            rows,
+            cols,
+            end,
+        };
+        for (name, _, _, scene) in plan.cases() {
+            scene
+                .validate()
+                .map_err(|p| anyhow::anyhow!("case {name}: {}", p.join("; ")))?;
+        }
+        Ok(plan)
+    }
+
+    fn axes(&self) -> impl Iterator<Item = &Axis> {
+        self.rows.iter().chain(std::iter::once(&self.cols))
+    }
+
+    /// (name, row, col, scene) of every case, row by row.
+    pub fn cases(&self) -> Vec<(String, usize, usize, Scene)> {
+        let nrows = self.rows.as_ref().map_or(1, |a| a.values.len());
+        let mut out = Vec::new();
+        for r in 0..nrows {
+            for c in 0..self.cols.values.len() {
+                let mut scene = self.base.clone();
+                scene.time.end = self.end;
+                let mut name = Vec::new();
+                for (axis, k) in self
+                    .axes()
+                    .zip([r, c].into_iter().skip(usize::from(self.rows.is_none())))
+                {
+                    axis.param.apply(&mut scene, axis.values[k]);
+                    name.push(format!(
+                        "{}{}",
+                        short(axis.param),
+                        fmt_value(axis.values[k])
+                    ));
+                }
+                // Every case writes its final state, whatever the scene says.
+                if scene.output.rod_every == 0 {
+                    scene.output.rod_every = scene.steps();
+                }
+                out.push((name.join("_"), r, c, scene));
+            }
+        }
+        out
+    }
+}
+
+fn short(p: Param) -> &'static str {
+    match p {
+        Param::Twists => "p",
+        Param::TwistRatio => "ratio",
+        Param::Perturbation => "eps",
+    }
+}
+
+/// A value in a directory name: up to 4 significant digits, no trailing zeros.
+fn fmt_value(v: f64) -> String {
+    let s = format!("{:.4}", v);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+/// Run every case of `plan` under `dir` (one run directory each) on
+/// `kind`, classify and summarise. A case whose run directory already holds
+/// a completed run of the same scene is not run again, so an interrupted
+/// sweep continues where it stopped. A case that stops (blow-up) is
+/// recorded and the sweep goes on; Ctrl-C (`stop`) ends the sweep after
+/// writing the summary so far.
+pub fn run(
+    plan: &Plan,
+    dir: &Path,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    force: bool,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&str, &Progress),
+) -> Result<Summary> {
+    prepare_dir(dir, force)?;
+    let cases = plan.cases();
+    let mut summary = Summary {
+        ibrod_version: env!("CARGO_PKG_VERSION").into(),
+        scene_key: plan.scene_key.clone(),
+        base: plan.base.resolved(),
+        rows: plan.rows.clone(),
+        cols: plan.cols.clone(),
+        end: plan.end,
+        backend: String::new(),
+        cases: Vec::new(),
+    };
+    let mut finals: Vec<Option<(Vec<DVec3>, Vec<DMat3>)>> = Vec::new();
+    let mut interrupted = None;
+    for (k, (name, row, col, scene)) in cases.iter().enumerate() {
+        let case_dir = dir.join(name);
+        let label = format!("[{}/{}] {name}", k + 1, cases.len());
+        let (result, last) = match reuse(&case_dir, scene) {
+            Some(done) => {
+                println!(
+                    "{label}: reusing the completed run in {}",
+                    case_dir.display()
+                );
+                done
+            }
+            None => {
+                let (r, last, err) = run_case(
+                    scene,
+                    &plan.scene_key,
+                    &case_dir,
+                    kind,
+                    gpu,
+                    stop,
+                    &mut |p| progress(&label, p),
+                )?;
+                if let Some(e) = err {
+                    if e.is::<crate::sim::Interrupted>() {
+                        interrupted = Some(e);
+                    } else {
+                        eprintln!("{label}: {e:#}");
+                    }
+                }
+                (r, last)
+            }
+        };
+        let mut result = result;
+        result.name = name.clone();
+        result.row = *row;
+        result.col = *col;
+        if summary.backend.is_empty() {
+            summary.backend = read_info(&case_dir).map(|i| i.backend).unwrap_or_default();
+        }
+        println!("{label}: {}", describe(&result));
+        summary.cases.push(result);
+        finals.push(last);
+        write_summary(dir, &summary)?;
+        if interrupted.is_some() {
+            break;
+        }
+    }
+    match montage(&summary, &finals, &plan.base, &dir.join("montage.png")) {
+        Ok(()) => {}
+        Err(e) => eprintln!("warning: no montage.png: {e:#}"),
+    }
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
+    Ok(summary)
+}
+
+/// A sweep directory is new, empty, or an earlier sweep's (sweep.json).
+fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() {
+        ensure!(
+            dir.is_dir(),
+            "output path {} is not a directory",
+            dir.display()
+        );
+        let non_empty = std::fs::read_dir(dir)
+            .with_context(|| format!("cannot list {}", dir.display()))?
+            .next()
+            .is_some();
+        if non_empty && !force && !dir.join("sweep.json").exists() {
+            bail!(
+                "{} is not empty and holds no sweep.json; choose another --out or pass --force",
+                dir.display()
+            );
+        }
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))
+}
+
+/// run.json of a run directory, if it reads.
+pub fn read_info(case_dir: &Path) -> Option<RunInfo> {
+    let text = std::fs::read_to_string(case_dir.join("run.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// The final centreline and triads of a case, when finite.
+pub type Final = Option<(Vec<DVec3>, Vec<DMat3>)>;
+
+/// The result of an earlier completed run of exactly `scene` in `case_dir`.
+fn reuse(case_dir: &Path, scene: &Scene) -> Option<(CaseResult, Final)> {
+    let info = read_info(case_dir)?;
+    if info.status != "completed" || info.scene != scene.resolved() {
+        return None;
+    }
+    let (_, last) = files_by_step(&case_dir.join("rod"), ".csv").pop()?;
+    let (x, d) = read_rod_csv(&last).ok()?;
+    let sim_scene = scene.resolved();
+    let mid = writhe_at_half(case_dir, info.time_reached);
+    let class = classify_scene(&sim_scene, &x, mid);
+    Some((case_result(scene, &info, Some(class)), Some((x, d))))
+}
+
+/// |Wr| in the diagnostics row nearest to half of `end`.
+fn writhe_at_half(case_dir: &Path, end: f64) -> f64 {
+    let Ok(text) = std::fs::read_to_string(case_dir.join("diagnostics.csv")) else {
+        return 0.0;
+    };
+    let Ok(table) = crate::plot::Table::parse(&text) else {
+        return 0.0;
+    };
+    let (Ok(t), Ok(w)) = (table.column("time"), table.column("writhe")) else {
+        return 0.0;
+    };
+    t.iter()
+        .zip(w)
+        .min_by(|a, b| (a.0 - end / 2.0).abs().total_cmp(&(b.0 - end / 2.0).abs()))
+        .map_or(0.0, |(_, w)| w.abs())
+}
+
+/// Classify with the contact distance of a scene: the δ width c (points
+/// whose δ supports overlap by more than half move with nearly the same
+/// fluid) and neighbours within the δ support 4c skipped.
+pub fn classify_scene(scene: &Scene, x: &[DVec3], writhe_mid: f64) -> Class {
+    let r = &scene.rod[0];
+    let c = r.delta_width.unwrap_or(scene.grid().h());
+    let ds = 2.0 * std::f64::consts::PI * r.radius / r.points as f64;
+    let skip = ((4.0 * c / ds).ceil() as usize).max(1);
+    classify(x, writhe_mid, skip, c)
+}
+
+fn case_result(scene: &Scene, info: &RunInfo, class: Option<Class>) -> CaseResult {
+    let r = &scene.rod[0];
+    CaseResult {
+        name: String::new(),
+        row: 0,
+        col: 0,
+        twists: r.twists,
+        twist_ratio: r.twist_modulus / r.bend_modulus,
+        perturbation: r.perturbation,
+        michell: if michell_unstable(r.twists, r.bend_modulus, r.twist_modulus) {
+            "unstable"
+        } else {
+            "stable"
+        }
+        .into(),
+        status: info.status.clone(),
+        time: info.time_reached,
+        class,
+        length_drift: info.length_drift,
+        crossings: info.crossings.len(),
+        wall_s: info.wall_seconds,
+    }
+}
+
+/// Run `scene` into `case_dir` unless it already holds a completed run of
+/// exactly this scene, which is then read back instead. The result names
+/// no case (empty name, row and column 0); a stop of the run (blow-up,
+/// Ctrl-C) is the third value.
+pub fn run_or_reuse(
+    scene: &Scene,
+    key: &str,
+    case_dir: &Path,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(CaseResult, Final, Option<anyhow::Error>)> {
+    match reuse(case_dir, scene) {
+        Some((r, f)) => Ok((r, f, None)),
+        None => run_case(scene, key, case_dir, kind, gpu, stop, progress),
+    }
+}
+
+/// Run one case into `case_dir` (overwriting an unfinished earlier one).
+/// A stop of the run itself is returned as the third value, not as an
+/// error: the state up to the stop is still classified.
+fn run_case(
+    scene: &Scene,
+    key: &str,
+    case_dir: &Path,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(CaseResult, Final, Option<anyhow::Error>)> {
+    let fluid = create(kind, scene, gpu)?;
+    let steps = scene.steps();
+    let mut info = RunInfo::new(key, scene, kind, fluid.as_ref(), steps);
+    let mut rundir = RunDir::create(case_dir, true, scene.time.dt)?;
+    let mut sim = Simulation::new(scene, fluid);
+    sim.scene_key = key.into();
+    let mut observers = crate::observers::for_scene(&sim)?;
+    let result = crate::sim::run(
+        &mut sim,
+        &mut rundir,
+        &mut info,
+        steps,
+        &mut observers,
+        stop,
+        progress,
+    );
+    drop(rundir);
+    let png = case_dir.join("diagnostics.png");
+    if let Err(e) = crate::plot::plot_diagnostics(&case_dir.join("diagnostics.csv"), &png) {
+        eprintln!("warning: could not draw {}: {e:#}", png.display());
+    }
+    let finite = sim.rod.x.iter().all(|p| p.is_finite());
+    let writhe_mid = writhe_at_half(case_dir, sim.time());
+    let class = finite.then(|| classify_scene(&sim.scene, &sim.rod.x, writhe_mid));
+    let last = finite.then(|| (sim.rod.x.clone(), sim.rod.triad.clone()));
+    Ok((case_result(scene, &info, class), last, result.err()))
+}
+
+/// One line about a case.
+pub fn describe(c: &CaseResult) -> String {
+    let mut s = match &c.class {
+        Some(k) => format!(
+            "{} at t = {:.1} s ({} contact region{}, Wr {:.3}, deviation {:.2e}); Michell: {}",
+            k.state.as_str(),
+            c.time,
+            k.contacts,
+            if k.contacts == 1 { "" } else { "s" },
+            k.writhe,
+            k.deviation,
+            c.michell
+        ),
+        None => format!("no final state at t = {:.1} s", c.time),
+    };
+    if c.status != "completed" {
+        let _ = write!(s, " [{}]", c.status);
+    }
+    if c.crossings > 0 {
+        let _ = write!(s, " [{} self-crossing(s)]", c.crossings);
+    }
+    s
+}
+
+/// summary.csv, sweep.json and summary.md (the grid of states).
+fn write_summary(dir: &Path, s: &Summary) -> Result<()> {
+    let mut csv = String::from(
+        "case,twists,twist_ratio,perturbation,status,time,state,contacts,writhe,deviation,min_distance,\
+         michell,agrees,length_drift,crossings,wall_s\n",
+    );
+    for c in &s.cases {
+        let (state, contacts, wr, dev, md) = match &c.class {
+            Some(k) => (
+                k.state.as_str().to_string(),
+                k.contacts.to_string(),
+                k.writhe.to_string(),
+                k.deviation.to_string(),
+                k.min_distance.to_string(),
+            ),
+            None => Default::default(),
+        };
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},\"{}\",{},{state},{contacts},{wr},{dev},{md},{},{},{},{},{:.2}",
+            c.name,
+            c.twists,
+            c.twist_ratio,
+            c.perturbation,
+            c.status.replace('"', "'"),
+            c.time,
+            c.michell,
+            c.agrees().map_or(String::new(), |a| a.to_string()),
+            c.length_drift.map_or(String::new(), |d| d.to_string()),
+            c.crossings,
+            c.wall_s
+        );
+    }
+    write(&dir.join("summary.csv"), &csv)?;
+    write(&dir.join("summary.md"), &grid_table(s))?;
+    write(
+        &dir.join("sweep.json"),
+        &(serde_json::to_string_pretty(s)? + "\n"),
+    )
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A Markdown table laid out like the montage: one cell per case with its
+/// state, contact regions and Wr; a trailing `*` marks disagreement with
+/// Michell's criterion.
+pub fn grid_table(s: &Summary) -> String {
+    let mut out = String::new();
+    let corner = match &s.rows {
+        Some(r) => format!("{} \\ {}", r.param.symbol(), s.cols.param.symbol()),
+        None => s.cols.param.symbol().to_string(),
+    };
+    let _ = write!(out, "| {corner} |");
+    for l in &s.cols.labels {
+        let _ = write!(out, " {l} |");
+    }
+    out.push('\n');
+    out.push_str(&"|---".repeat(s.cols.labels.len() + 1));
+    out.push_str("|\n");
+    let nrows = s.rows.as_ref().map_or(1, |r| r.values.len());
+    for r in 0..nrows {
+        let head = s
+            .rows
+            .as_ref()
+            .map_or(String::new(), |a| a.labels[r].clone());
+        let _ = write!(out, "| {head} |");
+        for c in 0..s.cols.values.len() {
+            let cell = s
+                .cases
+                .iter()
+                .find(|k| k.row == r && k.col == c)
+                .map_or("not run".to_string(), cell_text);
+            let _ = write!(out, " {cell} |");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn cell_text(c: &CaseResult) -> String {
+    let mut s = match &c.class {
+        Some(k) => format!("{} {}c Wr {:.2}", k.state.as_str(), k.contacts, k.writhe),
+        None => "failed".into(),
+    };
+    if c.agrees() == Some(false) {
+        s.push_str(" *");
+    }
+    if c.crossings > 0 {
+        s.push_str(" (crossed)");
+    }
+    if c.status != "completed" {
+        s.push_str(" (stopped)");
+    }
+    s
+}
+
+/// Tile size of one case in the montage (both views).
+pub const TILE: [u32; 2] = [360, 180];
+const CAPTION: u32 = 26;
+const HEADER: u32 = 24;
+const ROW_HEADER: u32 = 90;
+
+/// The montage: one tile per case (top and oblique view of the final
+/// shape) with a caption, rows and columns labelled with the parameters.
+pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Result<()> {
+    ensure!(!s.cases.is_empty(), "no case has finished");
+    let ctx = crate::observers::render_context()?;
+    let mut renderer = Renderer::new(&ctx, TILE[0], TILE[1])?;
+    let nrows = s.rows.as_ref().map_or(1, |r| r.values.len()) as u32;
+    let ncols = s.cols.values.len() as u32;
+    let (tw, th) = (TILE[0], TILE[1] + CAPTION);
+    let mut img = image::RgbaImage::from_pixel(
+        ROW_HEADER + ncols * tw,
+        HEADER + nrows * th,
+        image::Rgba([255, 255, 255, 255]),
+    );
+    let black = [0, 0, 0];
+    for (c, l) in s.cols.labels.iter().enumerate() {
+        let text = format!("{} = {l}", s.cols.param.symbol());
+        let (w, _) = text_size(&text, 2);
+        draw_text(
+            &mut img,
+            ROW_HEADER + c as u32 * tw + tw.saturating_sub(w) / 2,
+            4,
+            &text,
+            2,
+            black,
+        );
+    }
+    if let Some(rows) = &s.rows {
+        for (r, l) in rows.labels.iter().enumerate() {
+            let text = format!("{} = {l}", rows.param.symbol());
+            draw_text(
+                &mut img,
+                4,
+                HEADER + r as u32 * th + th / 2 - 8,
+                &text,
+                2,
+                black,
+            );
+        }
+    }
+    let base = base.resolved();
+    let c = base.rod[0].delta_width.expect("resolved");
+    for (case, fin) in s.cases.iter().zip(finals) {
+        let (x0, y0) = (
+            ROW_HEADER + case.col as u32 * tw,
+            HEADER + case.row as u32 * th,
+        );
+        if let Some((x, d)) = fin {
+            let frame = Frame::new(base.domain.length, case.time)
+                .with_rod(RodView::closed(x, d))
+                .with_tube_radius(crate::observers::tube_radius(c));
+            let tile = renderer.render(&frame)?;
+            image::imageops::overlay(&mut img, &tile, i64::from(x0), i64::from(y0));
+        }
+        let (line1, line2) = match &case.class {
+            Some(k) => (
+                format!(
+                    "{}, {} contact{}",
+                    k.state.as_str(),
+                    k.contacts,
+                    if k.contacts == 1 { "" } else { "s" }
+                ),
+                format!("Wr {:.2}  Michell {}", k.writhe, case.michell),
+            ),
+            None => (
+                "no final state".into(),
+                case.status.chars().take(40).collect(),
+            ),
+        };
+        let colour = if case.agrees() == Some(false) {
+            [200, 0, 0]
+        } else {
+            black
+        };
+        draw_text(&mut img, x0 + 4, y0 + TILE[1] + 2, &line1, 1, colour);
+        draw_text(&mut img, x0 + 4, y0 + TILE[1] + 14, &line2, 1, colour);
+    }
+    crate::render::save_png(&img, path)
+}
+
+/// The text printed after a sweep.
+pub fn report(s: &Summary, dir: &Path) -> String {
+    let mut out = format!(
+        "sweep of '{}' to t = {} s on {}: {} case(s)\n",
+        s.scene_key,
+        s.end,
+        s.backend,
+        s.cases.len()
+    );
+    out.push_str(&grid_table(s));
+    let disagree: Vec<&str> = s
+        .cases
+        .iter()
+        .filter(|c| c.agrees() == Some(false))
+        .map(|c| c.name.as_str())
+        .collect();
+    if !disagree.is_empty() {
+        let _ = writeln!(
+            out,
+            "* disagrees with Michell's criterion (p > √3 a/a3 is unstable): {}; a case near the threshold \
+             grows slowly and may need a longer --end",
+            disagree.join(", ")
+        );
+    }
+    let _ = writeln!(
+        out,
+        "wrote {}/summary.csv, summary.md, sweep.json and montage.png",
+        dir.display()
+    );
+    out
+}
+
+/// Where a sweep writes by default.
+pub fn default_dir(key: &str) -> PathBuf {
+    PathBuf::from("runs").join(format!("sweep-{}", crate::output::slug(key)))
+}

@@ -1,0 +1,724 @@
+//! `ibrod validate`: run the paper's quantitative checks with the current
+//! code and write VALIDATION.md with the measured numbers and pictures:
+//! Michell's stability boundary (Figure 7), the Figure 3 relaxation, the
+//! Figure 4/5/6 final shapes, the Figure 8 ε intervals, the Figure 9
+//! self-crossing, the length drift of every run, the convergence ratios and
+//! speed against error. Runs go to a work directory; a run found there
+//! completed with the same scene is reused, so an interrupted validation
+//! continues where it stopped.
+
+use crate::backend::{BackendKind, GpuOptions};
+use crate::converge;
+use crate::output::{files_by_step, read_rod_csv};
+use crate::render::{Frame, Renderer, RodView};
+use crate::scene::Scene;
+use crate::sim::Progress;
+use crate::sweep::{self, Axis, CaseResult, Final, Param, Plan, State};
+use anyhow::{Context, Result, bail};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+/// Sizes of the studies.
+#[derive(Clone, Debug)]
+pub struct Budget {
+    /// Michell sweep: twists and end time (32³, ε = 0.1).
+    pub michell_twists: String,
+    pub michell_ratios: String,
+    pub michell_end: f64,
+    /// Figures 4, 5, 6 (64³, ε = 0.001) end time.
+    pub shapes_end: f64,
+    /// Figure 8 (64³, p = 5) ε values and end time.
+    pub fig8_eps: String,
+    pub fig8_end: f64,
+    /// Figure 3 and Figure 9 end times.
+    pub fig3_end: f64,
+    pub fig9_end: f64,
+    /// Convergence ladders: (rungs, end, δ width).
+    pub ladders: Vec<(Vec<usize>, f64, Option<f64>)>,
+    /// Override every scene's grid (the smoke test); None keeps the paper's.
+    pub cells: Option<usize>,
+}
+
+impl Budget {
+    /// What VALIDATION.md is made from: about an hour on 2 CPU cores.
+    pub fn full() -> Budget {
+        Budget {
+            michell_twists: "1..6".into(),
+            michell_ratios: "1/3,2/3,1,3/2".into(),
+            michell_end: 250.0,
+            shapes_end: 200.0,
+            fig8_eps: "0.1,0.25,0.325,0.4".into(),
+            fig8_end: 150.0,
+            fig3_end: 100.0,
+            fig9_end: 200.0,
+            ladders: vec![
+                (vec![16, 32, 64], 2.0, Some(converge::REDUCED_DELTA_WIDTH)),
+                (vec![32, 64, 128], 4.0, None),
+            ],
+            cells: None,
+        }
+    }
+
+    /// Every study at toy size (16³, a few steps): checks the pipeline,
+    /// not the physics.
+    pub fn smoke() -> Budget {
+        Budget {
+            michell_twists: "1,2".into(),
+            michell_ratios: "3/2".into(),
+            michell_end: 0.2,
+            shapes_end: 0.2,
+            fig8_eps: "0.1,0.4".into(),
+            fig8_end: 0.2,
+            fig3_end: 0.2,
+            fig9_end: 0.2,
+            ladders: vec![(vec![16, 32, 64], 0.1, Some(converge::REDUCED_DELTA_WIDTH))],
+            cells: Some(16),
+        }
+    }
+}
+
+/// Where things go.
+pub struct Paths {
+    /// Run directories.
+    pub work: PathBuf,
+    /// The report.
+    pub report: PathBuf,
+    /// Its pictures (linked relative to the report).
+    pub images: PathBuf,
+}
+
+/// The machine, for the report's header.
+pub fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let mem = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("MemTotal"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or("unknown memory".into(), |kb| {
+            format!("{:.0} GiB", kb / 1024.0 / 1024.0)
+        });
+    let adapters = crate::gpu::context::list_adapters();
+    let gpu = adapters
+        .first()
+        .map_or("no GPU adapter".into(), |a| a.line());
+    format!("{cpu}, {cores} cores, {mem}; GPU adapter: {gpu}")
+}
+
+struct Ctx<'a> {
+    paths: &'a Paths,
+    budget: &'a Budget,
+    kind: BackendKind,
+    gpu: &'a GpuOptions,
+    stop: &'a AtomicBool,
+    /// Every run: (name, case).
+    runs: Vec<(String, CaseResult)>,
+    renderer: Option<Renderer>,
+    _render_ctx: Option<crate::gpu::GpuContext>,
+}
+
+impl Ctx<'_> {
+    fn scene(&self, key: &str, end: f64) -> Result<Scene> {
+        let (_, mut s) = Scene::load(key)?;
+        s.time.end = end;
+        if let Some(n) = self.budget.cells {
+            s.domain.cells = n;
+            s.rod[0].delta_width = None;
+        }
+        s.output.rod_every = crate::scene::steps_for(end, s.time.dt).div_ceil(20).max(1);
+        Ok(s)
+    }
+
+    /// Run (or reuse) a built-in scene; stops other than Ctrl-C are results.
+    fn run(&mut self, key: &str, scene: &Scene) -> Result<(CaseResult, Final)> {
+        let dir = self.paths.work.join(key);
+        println!(
+            "validate: {key} to t = {} s in {}",
+            scene.time.end,
+            dir.display()
+        );
+        let t0 = Instant::now();
+        let mut last = Instant::now();
+        let mut progress = |p: &Progress| {
+            if last.elapsed().as_secs_f64() >= 30.0 {
+                last = Instant::now();
+                eprintln!("  {key}: step {}/{} t = {:.1} s", p.step, p.steps, p.time);
+            }
+        };
+        let (mut r, fin, err) = sweep::run_or_reuse(
+            scene,
+            key,
+            &dir,
+            self.kind,
+            self.gpu,
+            self.stop,
+            &mut progress,
+        )?;
+        if let Some(e) = err {
+            if e.is::<crate::sim::Interrupted>() {
+                return Err(e);
+            }
+            eprintln!("  {key}: {e:#}");
+        }
+        r.name = key.into();
+        println!(
+            "  {key}: {} ({:.0} s)",
+            sweep::describe(&r),
+            t0.elapsed().as_secs_f64()
+        );
+        self.runs.push((key.into(), r.clone()));
+        Ok((r, fin))
+    }
+
+    fn sweep(&mut self, name: &str, plan: &Plan) -> Result<sweep::Summary> {
+        let dir = self.paths.work.join(name);
+        println!(
+            "validate: sweep {name} ({} cases) in {}",
+            plan.cases().len(),
+            dir.display()
+        );
+        let mut last = Instant::now();
+        let mut progress = |label: &str, p: &Progress| {
+            if last.elapsed().as_secs_f64() >= 30.0 {
+                last = Instant::now();
+                eprintln!("  {label}: step {}/{} t = {:.1} s", p.step, p.steps, p.time);
+            }
+        };
+        let s = sweep::run(
+            plan,
+            &dir,
+            self.kind,
+            self.gpu,
+            true,
+            self.stop,
+            &mut progress,
+        )?;
+        for c in &s.cases {
+            self.runs.push((format!("{name}/{}", c.name), c.clone()));
+        }
+        let from = dir.join("montage.png");
+        if from.exists() {
+            std::fs::copy(&from, self.paths.images.join(format!("{name}-montage.png")))
+                .with_context(|| format!("cannot copy {}", from.display()))?;
+        }
+        Ok(s)
+    }
+
+    /// Render a rod state to images/<file>; returns the Markdown link.
+    fn picture(
+        &mut self,
+        file: &str,
+        scene: &Scene,
+        time: f64,
+        x: &[glam::DVec3],
+        d: &[glam::DMat3],
+    ) -> String {
+        let Some(r) = self.renderer.as_mut() else {
+            return "(no picture: no GPU adapter to render with)".into();
+        };
+        let c = scene.resolved().rod[0].delta_width.expect("resolved");
+        let frame = Frame::new(scene.domain.length, time)
+            .with_rod(RodView::closed(x, d))
+            .with_tube_radius(crate::observers::tube_radius(c));
+        let path = self.paths.images.join(file);
+        match r.render_png(&frame, &path) {
+            Ok(()) => format!("![{file}]({})", self.link(&path)),
+            Err(e) => format!("(no picture: {e:#})"),
+        }
+    }
+
+    /// `path` relative to the report's directory.
+    fn link(&self, path: &Path) -> String {
+        let base = self.paths.report.parent().unwrap_or(Path::new("."));
+        path.strip_prefix(base)
+            .unwrap_or(path)
+            .display()
+            .to_string()
+    }
+}
+
+/// Run every study and write the report. Returns the report's text.
+pub fn run(
+    paths: &Paths,
+    budget: &Budget,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    stop: &AtomicBool,
+) -> Result<String> {
+    std::fs::create_dir_all(&paths.work)
+        .with_context(|| format!("cannot create {}", paths.work.display()))?;
+    std::fs::create_dir_all(&paths.images)
+        .with_context(|| format!("cannot create {}", paths.images.display()))?;
+    let started = Instant::now();
+    let (renderer, render_ctx) = match crate::observers::render_context() {
+        Ok(ctx) => match Renderer::new(&ctx, 960, 480) {
+            Ok(r) => (Some(r), Some(ctx)),
+            Err(e) => {
+                eprintln!("warning: no pictures: {e:#}");
+                (None, None)
+            }
+        },
+        Err(e) => {
+            eprintln!("warning: no pictures: {e:#}");
+            (None, None)
+        }
+    };
+    let mut cx = Ctx {
+        paths,
+        budget,
+        kind,
+        gpu,
+        stop,
+        runs: Vec::new(),
+        renderer,
+        _render_ctx: render_ctx,
+    };
+    let mut md = String::new();
+    let command = if budget.cells.is_some() {
+        "cargo run --release -- validate --smoke"
+    } else {
+        "cargo run --release -- validate"
+    };
+    let _ = writeln!(md, "# Validation of ibrod against the paper\n");
+    let _ = writeln!(
+        md,
+        "Generated by `{command}` (ibrod {}) on {}. Every number below comes from a run of this code; the runs \
+         are in `{}`. Fluid backend: {}.\n",
+        env!("CARGO_PKG_VERSION"),
+        humantime::format_rfc3339_seconds(std::time::SystemTime::now()),
+        paths.work.display(),
+        match kind {
+            BackendKind::Cpu => "the f64 CPU backend",
+            BackendKind::Gpu => "the f32 GPU backend",
+            BackendKind::Auto => "auto (a hardware GPU if present, else the f64 CPU backend)",
+        }
+    );
+    let _ = writeln!(md, "Machine: {}.\n", machine());
+    if budget.cells.is_some() {
+        let _ = writeln!(
+            md,
+            "**Smoke run**: every scene at 16³ for a few steps. This checks the pipeline, not the physics.\n"
+        );
+    }
+
+    michell(&mut cx, &mut md)?;
+    fig3(&mut cx, &mut md)?;
+    shapes(&mut cx, &mut md)?;
+    fig8(&mut cx, &mut md)?;
+    fig9(&mut cx, &mut md)?;
+    lengths(&cx, &mut md);
+    convergence(&mut cx, &mut md)?;
+    let _ = writeln!(
+        md,
+        "\n---\nTotal wall time of this validation: {:.1} min (reused runs count their original time in the tables, not here).",
+        started.elapsed().as_secs_f64() / 60.0
+    );
+    std::fs::write(&paths.report, &md)
+        .with_context(|| format!("cannot write {}", paths.report.display()))?;
+    Ok(md)
+}
+
+fn michell(cx: &mut Ctx, md: &mut String) -> Result<()> {
+    let b = cx.budget;
+    let mut base = cx.scene("quick", b.michell_end)?;
+    base.output.rod_every = crate::scene::steps_for(b.michell_end, base.time.dt);
+    let axes = vec![
+        Axis::parse(Param::Twists, &b.michell_twists)?,
+        Axis::parse(Param::TwistRatio, &b.michell_ratios)?,
+    ];
+    let plan = Plan::new("quick", base.clone(), axes, Some(b.michell_end))?;
+    let s = cx.sweep("fig7", &plan)?;
+    let r = &base.rod[0];
+    let _ = writeln!(md, "## Michell's criterion and Figure 7\n");
+    let _ = writeln!(
+        md,
+        "The twisted ring is unstable when p > √3·a/a3. Sweep of the `quick` scene ({}³, n_r = {}, ε = {}, a = {}, \
+         b = {}) over p = {} and a3/a = {} to t = {} s (`ibrod sweep quick --twists {} --twist-ratio {} --end {}`). \
+         *circle*: within {} of the best-fit circle; *growing*: still near it but Wr grew ≥ {}× over the second \
+         half (unstable, not yet coiled); *buckled*: coiled. `Nc` = self-contact regions.\n",
+        base.domain.cells,
+        r.points,
+        r.perturbation,
+        r.bend_modulus,
+        r.shear_modulus,
+        b.michell_twists,
+        b.michell_ratios,
+        b.michell_end,
+        b.michell_twists,
+        b.michell_ratios,
+        b.michell_end,
+        sweep::CIRCLE_TOLERANCE,
+        sweep::GROWTH_FACTOR,
+    );
+    let _ = writeln!(md, "{}", sweep::grid_table(&s).replace("c Wr", " Nc, Wr"));
+    let _ = writeln!(
+        md,
+        "| a3/a | √3·a/a3 | largest p on the circle | smallest p unstable | agrees with Michell |\n|---|---|---|---|---|"
+    );
+    for (k, label) in s.cols.labels.iter().enumerate() {
+        let ratio = s.cols.values[k];
+        let col: Vec<&CaseResult> = s.cases.iter().filter(|c| c.col == k).collect();
+        let stable = col
+            .iter()
+            .filter(|c| c.class.is_some_and(|x| x.state == State::Circle))
+            .map(|c| c.twists)
+            .max();
+        let unstable = col
+            .iter()
+            .filter(|c| c.class.is_some_and(|x| x.state != State::Circle))
+            .map(|c| c.twists)
+            .min();
+        let agree = col.iter().all(|c| c.agrees() == Some(true));
+        let _ = writeln!(
+            md,
+            "| {label} | {:.3} | {} | {} | {} |",
+            3f64.sqrt() / ratio,
+            stable.map_or("-".into(), |p| p.to_string()),
+            unstable.map_or("-".into(), |p| p.to_string()),
+            if agree {
+                "yes".to_string()
+            } else {
+                "**no**".to_string()
+            }
+        );
+    }
+    let disagree: Vec<String> = s
+        .cases
+        .iter()
+        .filter(|c| c.agrees() != Some(true))
+        .map(|c| format!("{} ({})", c.name, sweep::describe(c)))
+        .collect();
+    if !disagree.is_empty() {
+        let _ = writeln!(md, "\nCases that do not agree: {}.", disagree.join("; "));
+    }
+    let img = cx.paths.images.join("fig7-montage.png");
+    if img.exists() {
+        let _ = writeln!(md, "\n![Figure 7 sweep]({})\n", cx.link(&img));
+    }
+    Ok(())
+}
+
+fn fig3(cx: &mut Ctx, md: &mut String) -> Result<()> {
+    let scene = cx.scene("fig3", cx.budget.fig3_end)?;
+    let (r, fin) = cx.run("fig3", &scene)?;
+    let dir = cx.paths.work.join("fig3");
+    let mut worst = (0.0, 0.0);
+    for (step, path) in files_by_step(&dir.join("rod"), ".csv") {
+        let (x, _) = read_rod_csv(&path)?;
+        let d = sweep::circle_deviation(&x);
+        if d > worst.0 {
+            worst = (d, step as f64 * scene.time.dt);
+        }
+    }
+    let _ = writeln!(md, "## Figure 3: a strong perturbation relaxes back\n");
+    let _ = writeln!(
+        md,
+        "Scene `fig3` (p = 2, a3 = 2a/3, ε = 10, {}³) to t = {} s. The largest distance from the best-fit circle \
+         over the snapshots was {:.3} of the radius (t = {:.1} s); at the end it is {:.2e} (Wr = {:.2e}, state \
+         *{}*). Paper: the ring relaxes back to the circle.\n",
+        scene.domain.cells,
+        r.time,
+        worst.0,
+        worst.1,
+        r.class.map_or(f64::NAN, |c| c.deviation),
+        r.class.map_or(f64::NAN, |c| c.writhe),
+        r.class.map_or("none", |c| c.state.as_str())
+    );
+    if let Some((x, d)) = fin {
+        let pic = cx.picture("fig3-final.png", &scene, r.time, &x, &d);
+        let _ = writeln!(md, "{pic}\n");
+    }
+    Ok(())
+}
+
+fn shapes(cx: &mut Ctx, md: &mut String) -> Result<()> {
+    let _ = writeln!(md, "## Figures 4, 5, 6: final coiled shapes\n");
+    let _ = writeln!(
+        md,
+        "a3 = 2a/3, ε = 0.001, to t = {} s. Contact regions are connected sets of point pairs closer than the δ \
+         width c (neighbours within 4c along the rod excluded).\n",
+        cx.budget.shapes_end
+    );
+    let _ = writeln!(
+        md,
+        "| scene | p | paper | state | contact regions | Wr | Tw | Lk | min distance / c |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    let mut pics = Vec::new();
+    for (key, paper) in [
+        ("fig4", "plectoneme"),
+        ("fig5", "three loops, three contact points"),
+        ("fig6", "clover, four contact points"),
+    ] {
+        let scene = cx.scene(key, cx.budget.shapes_end)?;
+        let (r, fin) = cx.run(key, &scene)?;
+        let c = scene.resolved().rod[0].delta_width.expect("resolved");
+        let tw = last_diag(&cx.paths.work.join(key), "twist");
+        match r.class {
+            Some(k) => {
+                let _ = writeln!(
+                    md,
+                    "| {key} | {} | {paper} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |",
+                    r.twists,
+                    k.state.as_str(),
+                    k.contacts,
+                    k.writhe,
+                    tw,
+                    tw + k.writhe,
+                    k.min_distance / c
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    md,
+                    "| {key} | {} | {paper} | {} | | | | | |",
+                    r.twists, r.status
+                );
+            }
+        }
+        if let Some((x, d)) = fin {
+            pics.push(cx.picture(&format!("{key}-final.png"), &scene, r.time, &x, &d));
+        }
+    }
+    let _ = writeln!(md);
+    for p in pics {
+        let _ = writeln!(md, "{p}\n");
+    }
+    Ok(())
+}
+
+/// The last value of a diagnostics column of a run directory.
+fn last_diag(dir: &Path, column: &str) -> f64 {
+    std::fs::read_to_string(dir.join("diagnostics.csv"))
+        .ok()
+        .and_then(|t| crate::plot::Table::parse(&t).ok())
+        .and_then(|t| t.column(column).ok().and_then(|c| c.last().copied()))
+        .unwrap_or(f64::NAN)
+}
+
+fn fig8(cx: &mut Ctx, md: &mut String) -> Result<()> {
+    let b = cx.budget;
+    let base = cx.scene("fig8a", b.fig8_end)?;
+    let plan = Plan::new(
+        "fig8a",
+        base.clone(),
+        vec![Axis::parse(Param::Perturbation, &b.fig8_eps)?],
+        Some(b.fig8_end),
+    )?;
+    let s = cx.sweep("fig8", &plan)?;
+    let _ = writeln!(md, "## Figure 8: the final shape depends on ε\n");
+    let _ = writeln!(
+        md,
+        "p = 5, a3 = 2a/3, {}³, to t = {} s (`ibrod sweep fig8a --perturbation {} --end {}`). Paper: (a) clover \
+         for ε ≤ 0.175, (b) two contact points for 0.2 ≤ ε ≤ 0.275, (c) two separated sets of contact points for \
+         0.3 ≤ ε ≤ 0.35, (d) plectoneme for ε ≥ 0.375.\n",
+        base.domain.cells, b.fig8_end, b.fig8_eps, b.fig8_end
+    );
+    let _ = writeln!(
+        md,
+        "| ε | state | contact regions | Wr | min distance |\n|---|---|---|---|---|"
+    );
+    for c in &s.cases {
+        match c.class {
+            Some(k) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {:.3} | {:.3e} |",
+                    c.perturbation,
+                    k.state.as_str(),
+                    k.contacts,
+                    k.writhe,
+                    k.min_distance
+                );
+            }
+            None => {
+                let _ = writeln!(md, "| {} | {} | | | |", c.perturbation, c.status);
+            }
+        }
+    }
+    let img = cx.paths.images.join("fig8-montage.png");
+    if img.exists() {
+        let _ = writeln!(md, "\n![Figure 8 sweep]({})\n", cx.link(&img));
+    }
+    Ok(())
+}
+
+fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
+    let scene = cx.scene("fig9", cx.budget.fig9_end)?;
+    let (r, fin) = cx.run("fig9", &scene)?;
+    let dir = cx.paths.work.join("fig9");
+    let info = sweep::read_info(&dir);
+    let table = std::fs::read_to_string(dir.join("diagnostics.csv"))
+        .ok()
+        .and_then(|t| crate::plot::Table::parse(&t).ok());
+    let tw = |i: usize| -> f64 {
+        table
+            .as_ref()
+            .and_then(|t| t.column("twist").ok().and_then(|c| c.get(i).copied()))
+            .unwrap_or(f64::NAN)
+    };
+    let rows = table.as_ref().map_or(0, |t| t.rows());
+    let _ = writeln!(md, "## Figure 9: an under-resolved ring crosses itself\n");
+    let rs = &scene.rod[0];
+    let _ = writeln!(
+        md,
+        "Scene `fig9` (p = {}, a3/a = {}, n_r = {}, {}³, Δs = {:.3} cm against c = {:.3} cm) to t = {} s.",
+        rs.twists,
+        rs.twist_modulus / rs.bend_modulus,
+        rs.points,
+        scene.domain.cells,
+        2.0 * std::f64::consts::PI * rs.radius / rs.points as f64,
+        scene.resolved().rod[0].delta_width.expect("resolved"),
+        r.time
+    );
+    match info.as_ref().map(|i| i.crossings.as_slice()) {
+        Some([]) | None => {
+            let _ = writeln!(md, "**No self-crossing was detected** in this run.\n");
+        }
+        Some(list) => {
+            for c in list {
+                let _ = writeln!(
+                    md,
+                    "- self-crossing detected between steps {} and {} (t = {:.2} s): Lk {:.3} → {:.3}, minimum \
+                     distance {:.3e} → {:.3e}",
+                    c.after_step,
+                    c.step,
+                    c.time,
+                    c.link_before,
+                    c.link_after,
+                    c.min_distance_before,
+                    c.min_distance_after
+                );
+            }
+            let _ = writeln!(md);
+        }
+    }
+    let _ = writeln!(
+        md,
+        "Tw went from {:.3} at t = 0 to {:.3} at the end; final state *{}* (Wr {:.3}). Paper: after the crossing \
+         the twist drops and the ring relaxes back towards the circle.\n",
+        tw(0),
+        tw(rows.saturating_sub(1)),
+        r.class.map_or("none", |c| c.state.as_str()),
+        r.class.map_or(f64::NAN, |c| c.writhe)
+    );
+    if let Some((x, d)) = fin {
+        let pic = cx.picture("fig9-final.png", &scene, r.time, &x, &d);
+        let _ = writeln!(md, "{pic}\n");
+    }
+    Ok(())
+}
+
+fn lengths(cx: &Ctx, md: &mut String) {
+    let _ = writeln!(md, "## Rod length\n");
+    let worst = cx
+        .runs
+        .iter()
+        .filter_map(|(n, c)| c.length_drift.map(|d| (n, d)))
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+    let over: Vec<String> = cx
+        .runs
+        .iter()
+        .filter_map(|(n, c)| {
+            c.length_drift
+                .filter(|d| d.abs() > crate::sim::MAX_LENGTH_DRIFT)
+                .map(|d| format!("{n} ({:+.2}%)", d * 100.0))
+        })
+        .collect();
+    match worst {
+        Some((n, d)) => {
+            let _ = writeln!(
+                md,
+                "Largest |ΔL/L| at the end of a run, over the {} runs above: {:.3}% ({n}). The paper keeps it under 2%. {}\n",
+                cx.runs.len(),
+                d.abs() * 100.0,
+                if over.is_empty() {
+                    "Every run is within 2%.".to_string()
+                } else {
+                    format!("Over 2%: {}.", over.join(", "))
+                }
+            );
+        }
+        None => {
+            let _ = writeln!(md, "No run reported its length.\n");
+        }
+    }
+}
+
+fn convergence(cx: &mut Ctx, md: &mut String) -> Result<()> {
+    let _ = writeln!(
+        md,
+        "## Convergence (Tables 3 and 4) and speed against error\n"
+    );
+    let _ = writeln!(
+        md,
+        "The paper reports ratios ‖u_m − u_2m‖/‖u_2m − u_4m‖ of 1.86–2.22 at t = 40 s on 32³…256³. The full \
+         ladder is `ibrod converge --rungs 32,64,128,256 --end 40` (hours on this machine); here:\n"
+    );
+    for (k, (rungs, end, width)) in cx.budget.ladders.clone().iter().enumerate() {
+        let out = cx.paths.work.join(format!("converge-{k}"));
+        if out.exists() {
+            std::fs::remove_dir_all(&out)
+                .with_context(|| format!("cannot clear {}", out.display()))?;
+        }
+        let kinds = [cx.kind];
+        println!("validate: convergence ladder {rungs:?} to t = {end} s");
+        let r = converge::run(rungs, *end, &kinds, cx.gpu, *width, true, &out)?;
+        let rung_list = rungs
+            .iter()
+            .map(|n| n.to_string())
+            .collect::<Vec<_>>()
+            .join(",");
+        let _ = writeln!(
+            md,
+            "### Rungs {rung_list} to t = {end} s{}\n",
+            width.map_or(String::new(), |c| format!(", δ width c = {c} cm"))
+        );
+        let _ = writeln!(
+            md,
+            "`ibrod converge --rungs {rung_list} --end {end}{}`\n\n```\n{}```\n",
+            width.map_or(String::new(), |c| format!(" --delta-width {c}")),
+            converge::report_text(&r)
+        );
+        let png = out.join("converge.png");
+        if png.exists() {
+            let dest = cx
+                .paths
+                .images
+                .join(format!("converge-{rung_list}.png").replace(',', "-"));
+            std::fs::copy(&png, &dest)?;
+            let _ = writeln!(md, "![speed against error]({})\n", cx.link(&dest));
+        }
+    }
+    let _ = writeln!(
+        md,
+        "The 16³ rung (ring radius 4h, 2-point δ) is outside the asymptotic range and the early-time \
+         differences swing with the elastic oscillations, so its ratios are not a first-order test; see \
+         tests/converge.rs for the measured spread."
+    );
+    Ok(())
+}
+
+/// Refuse to run with nothing to validate against.
+pub fn check_paths(paths: &Paths) -> Result<()> {
+    if paths.report.is_dir() {
+        bail!(
+            "{} is a directory; give a file for the report",
+            paths.report.display()
+        );
+    }
+    Ok(())
+}
