@@ -313,13 +313,7 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
             }
         }
         if any {
-            chart
-                .configure_series_labels()
-                .label_font(("sans-serif", 16))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()?;
+            draw_legend(&mut chart)?;
         } else {
             let style = TextStyle::from(("sans-serif", 20).into_font()).color(&BLACK);
             let (w, h) = area.dim_in_pixel();
@@ -328,6 +322,31 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
     }
     root.present()?;
     Ok(())
+}
+
+/// The legend box in the upper right corner, the same on every plot.
+fn draw_legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>) -> Result<()>
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+/// One column of a diagnostics.csv by name.
+pub fn read_column(csv: &Path, name: &str) -> Result<Vec<f64>> {
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("cannot read {}", csv.display()))?;
+    let table = Table::parse(&text).with_context(|| format!("in {}", csv.display()))?;
+    Ok(table.column(name)?.to_vec())
 }
 
 /// One marker of the speed-against-error plot.
@@ -413,13 +432,7 @@ pub fn plot_error_vs_cost(points: &[CostPoint], title: &str, png: &Path) -> Resu
                 )))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .label_font(("sans-serif", 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        draw_legend(&mut chart)?;
         root.present()?;
         Ok(())
     }))

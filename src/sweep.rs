@@ -489,34 +489,29 @@ pub fn run(
     for (k, (name, row, col, scene)) in cases.iter().enumerate() {
         let case_dir = dir.join(name);
         let label = format!("[{}/{}] {name}", k + 1, cases.len());
-        let (result, last) = match reuse(&case_dir, scene) {
-            Some(done) => {
-                println!(
-                    "{label}: reusing the completed run in {}",
-                    case_dir.display()
-                );
-                done
+        let run = run_or_reuse(
+            scene,
+            &plan.scene_key,
+            &case_dir,
+            kind,
+            gpu,
+            stop,
+            &mut |p| progress(&label, p),
+        )?;
+        if run.reused {
+            println!(
+                "{label}: reusing the completed run in {}",
+                case_dir.display()
+            );
+        }
+        if let Some(e) = run.stop {
+            if e.is::<crate::sim::Interrupted>() {
+                interrupted = Some(e);
+            } else {
+                eprintln!("{label}: {e:#}");
             }
-            None => {
-                let (r, last, err) = run_case(
-                    scene,
-                    &plan.scene_key,
-                    &case_dir,
-                    kind,
-                    gpu,
-                    stop,
-                    &mut |p| progress(&label, p),
-                )?;
-                if let Some(e) = err {
-                    if e.is::<crate::sim::Interrupted>() {
-                        interrupted = Some(e);
-                    } else {
-                        eprintln!("{label}: {e:#}");
-                    }
-                }
-                (r, last)
-            }
-        };
+        }
+        let (result, last) = (run.result, run.last);
         let mut result = result;
         result.name = name.clone();
         result.row = *row;
@@ -587,19 +582,18 @@ fn reuse(case_dir: &Path, scene: &Scene) -> Option<(CaseResult, Final)> {
     Some((case_result(scene, &info, Some(class)), Some((x, d))))
 }
 
-/// |Wr| in the diagnostics row nearest to half of `end`.
+/// |Wr| in the diagnostics row nearest to half of `end` (0 when the
+/// diagnostics cannot be read).
 fn writhe_at_half(case_dir: &Path, end: f64) -> f64 {
-    let Ok(text) = std::fs::read_to_string(case_dir.join("diagnostics.csv")) else {
-        return 0.0;
-    };
-    let Ok(table) = crate::plot::Table::parse(&text) else {
-        return 0.0;
-    };
-    let (Ok(t), Ok(w)) = (table.column("time"), table.column("writhe")) else {
+    let csv = case_dir.join("diagnostics.csv");
+    let (Ok(t), Ok(w)) = (
+        crate::plot::read_column(&csv, "time"),
+        crate::plot::read_column(&csv, "writhe"),
+    ) else {
         return 0.0;
     };
     t.iter()
-        .zip(w)
+        .zip(&w)
         .min_by(|a, b| (a.0 - end / 2.0).abs().total_cmp(&(b.0 - end / 2.0).abs()))
         .map_or(0.0, |(_, w)| w.abs())
 }
@@ -639,10 +633,21 @@ fn case_result(scene: &Scene, info: &RunInfo, class: Option<Class>) -> CaseResul
     }
 }
 
-/// Run `scene` into `case_dir` unless it already holds a completed run of
-/// exactly this scene, which is then read back instead. The result names
-/// no case (empty name, row and column 0); a stop of the run (blow-up,
-/// Ctrl-C) is the third value.
+/// What [`run_or_reuse`] did with one case.
+pub struct CaseRun {
+    /// Names no case yet (empty name, row and column 0).
+    pub result: CaseResult,
+    pub last: Final,
+    /// A stop of the run (blow-up, Ctrl-C): the state up to it is still
+    /// classified.
+    pub stop: Option<anyhow::Error>,
+    /// The run directory already held a completed run of this scene.
+    pub reused: bool,
+}
+
+/// Run `scene` into `case_dir` (overwriting an unfinished earlier run)
+/// unless it already holds a completed run of exactly this scene, which is
+/// then read back instead.
 pub fn run_or_reuse(
     scene: &Scene,
     key: &str,
@@ -651,25 +656,15 @@ pub fn run_or_reuse(
     gpu: &GpuOptions,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
-) -> Result<(CaseResult, Final, Option<anyhow::Error>)> {
-    match reuse(case_dir, scene) {
-        Some((r, f)) => Ok((r, f, None)),
-        None => run_case(scene, key, case_dir, kind, gpu, stop, progress),
+) -> Result<CaseRun> {
+    if let Some((result, last)) = reuse(case_dir, scene) {
+        return Ok(CaseRun {
+            result,
+            last,
+            stop: None,
+            reused: true,
+        });
     }
-}
-
-/// Run one case into `case_dir` (overwriting an unfinished earlier one).
-/// A stop of the run itself is returned as the third value, not as an
-/// error: the state up to the stop is still classified.
-fn run_case(
-    scene: &Scene,
-    key: &str,
-    case_dir: &Path,
-    kind: BackendKind,
-    gpu: &GpuOptions,
-    stop: &AtomicBool,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<(CaseResult, Final, Option<anyhow::Error>)> {
     let fluid = create(kind, scene, gpu)?;
     let steps = scene.steps();
     let mut info = RunInfo::new(key, scene, kind, fluid.as_ref(), steps);
@@ -695,7 +690,12 @@ fn run_case(
     let writhe_mid = writhe_at_half(case_dir, sim.time());
     let class = finite.then(|| classify_scene(&sim.scene, &sim.rod.x, writhe_mid));
     let last = finite.then(|| (sim.rod.x.clone(), sim.rod.triad.clone()));
-    Ok((case_result(scene, &info, class), last, result.err()))
+    Ok(CaseRun {
+        result: case_result(scene, &info, class),
+        last,
+        stop: result.err(),
+        reused: false,
+    })
 }
 
 /// One line about a case.

@@ -159,7 +159,7 @@ impl Ctx<'_> {
                 eprintln!("  {key}: step {}/{} t = {:.1} s", p.step, p.steps, p.time);
             }
         };
-        let (mut r, fin, err) = sweep::run_or_reuse(
+        let run = sweep::run_or_reuse(
             scene,
             key,
             &dir,
@@ -168,12 +168,13 @@ impl Ctx<'_> {
             self.stop,
             &mut progress,
         )?;
-        if let Some(e) = err {
+        if let Some(e) = run.stop {
             if e.is::<crate::sim::Interrupted>() {
                 return Err(e);
             }
             eprintln!("  {key}: {e:#}");
         }
+        let (mut r, fin) = (run.result, run.last);
         r.name = key.into();
         println!(
             "  {key}: {} ({:.0} s)",
@@ -502,11 +503,12 @@ fn shapes(cx: &mut Ctx, md: &mut String) -> Result<()> {
 
 /// The last value of a diagnostics column of a run directory.
 fn last_diag(dir: &Path, column: &str) -> f64 {
-    std::fs::read_to_string(dir.join("diagnostics.csv"))
-        .ok()
-        .and_then(|t| crate::plot::Table::parse(&t).ok())
-        .and_then(|t| t.column(column).ok().and_then(|c| c.last().copied()))
-        .unwrap_or(f64::NAN)
+    diag_column(dir, column).last().copied().unwrap_or(f64::NAN)
+}
+
+/// A diagnostics column of a run directory; empty when it cannot be read.
+fn diag_column(dir: &Path, column: &str) -> Vec<f64> {
+    crate::plot::read_column(&dir.join("diagnostics.csv"), column).unwrap_or_default()
 }
 
 fn fig8(cx: &mut Ctx, md: &mut String) -> Result<()> {
@@ -561,16 +563,9 @@ fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
     let (r, fin) = cx.run("fig9", &scene)?;
     let dir = cx.paths.work.join("fig9");
     let info = sweep::read_info(&dir);
-    let table = std::fs::read_to_string(dir.join("diagnostics.csv"))
-        .ok()
-        .and_then(|t| crate::plot::Table::parse(&t).ok());
-    let tw = |i: usize| -> f64 {
-        table
-            .as_ref()
-            .and_then(|t| t.column("twist").ok().and_then(|c| c.get(i).copied()))
-            .unwrap_or(f64::NAN)
-    };
-    let rows = table.as_ref().map_or(0, |t| t.rows());
+    let twist = diag_column(&dir, "twist");
+    let tw_start = twist.first().copied().unwrap_or(f64::NAN);
+    let tw_end = twist.last().copied().unwrap_or(f64::NAN);
     let _ = writeln!(md, "## Figure 9: an under-resolved ring crosses itself\n");
     let rs = &scene.rod[0];
     let _ = writeln!(
@@ -610,8 +605,8 @@ fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
         md,
         "Tw went from {:.3} at t = 0 to {:.3} at the end; final state *{}* (Wr {:.3}). Paper: after the crossing \
          the twist drops and the ring relaxes back towards the circle.\n",
-        tw(0),
-        tw(rows.saturating_sub(1)),
+        tw_start,
+        tw_end,
         r.class.map_or("none", |c| c.state.as_str()),
         r.class.map_or(f64::NAN, |c| c.writhe)
     );
