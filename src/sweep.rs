@@ -473,6 +473,7 @@ pub fn run(
     progress: &mut dyn FnMut(&str, &Progress),
 ) -> Result<Summary> {
     prepare_dir(dir, force)?;
+    same_plan(dir, plan)?;
     let cases = plan.cases();
     let mut summary = Summary {
         ibrod_version: env!("CARGO_PKG_VERSION").into(),
@@ -557,6 +558,39 @@ fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
         }
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))
+}
+
+/// An earlier sweep in `dir` must be this one: continuing it with other
+/// parameters would overwrite its summary.
+fn same_plan(dir: &Path, plan: &Plan) -> Result<()> {
+    let path = dir.join("sweep.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let Ok(old) = serde_json::from_str::<Summary>(&text) else {
+        bail!(
+            "{} is not a sweep.json of this ibrod; choose another --out",
+            path.display()
+        );
+    };
+    let same = old.scene_key == plan.scene_key
+        && old.base == plan.base.resolved()
+        && old.rows == plan.rows
+        && old.cols == plan.cols
+        && old.end == plan.end;
+    ensure!(
+        same,
+        "{} holds another sweep (of '{}' over {}); choose another --out to keep its results",
+        dir.display(),
+        old.scene_key,
+        old.rows
+            .iter()
+            .chain(std::iter::once(&old.cols))
+            .map(|a| format!("{} = {}", a.param.symbol(), a.labels.join(",")))
+            .collect::<Vec<_>>()
+            .join(" × ")
+    );
+    Ok(())
 }
 
 /// run.json of a run directory, if it reads.

@@ -492,6 +492,14 @@ fn sweep_writes_a_table_per_case_and_continues_where_it_stopped() {
         4,
         "{stdout}"
     );
+    // Another sweep into the same directory would overwrite its summary.
+    let mut other_args = args(&[]);
+    other_args[5] = "1,3".into();
+    let o = ibrod().args(other_args).output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("holds another sweep"), "{err}");
+    assert!(out.join("summary.csv").is_file());
     // A directory that is not a sweep's is refused.
     let other = tmp.path().join("other");
     std::fs::create_dir_all(&other).unwrap();
