@@ -180,6 +180,12 @@ pub fn search(
 /// The verdict a user reads.
 pub fn verdict(o: &Outcome, steps: u64) -> String {
     match (o.stable_dt, o.unstable_dt) {
+        (Some(g), Some(_)) if g < o.scene_dt => format!(
+            "the scene's Δt = {:.4e} s is UNSTABLE; the largest stable Δt found is {g:.4e} s over {steps}-step \
+             trials. Set time.dt ≤ {:.4e} s for a margin of 2.",
+            o.scene_dt,
+            g / 2.0
+        ),
         (Some(g), Some(b)) => format!(
             "largest stable Δt ≈ {g:.4e} s (unstable at {b:.4e} s) over {steps}-step trials; the scene uses \
              {:.4e} s, {:.2}× below it. Pick Δt ≤ {:.4e} s for a margin of 2 (longer runs can reach \

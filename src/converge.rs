@@ -313,6 +313,10 @@ pub fn run_ladder(
         }
         let f64_run = coarsest.iter().find(|c| c.0 == Precision::F64);
         let f32_run = coarsest.iter().find(|c| c.0 == Precision::F32);
+        if (f64_run.is_none() || f32_run.is_none()) && precision_note.is_none() {
+            precision_note =
+                Some("no f32-vs-f64 row: the runs did not give one f64 and one f32 field".into());
+        }
         if let (Some((_, i64r, u64f)), Some((_, i32r, u32f))) = (f64_run, f32_run) {
             let n = rows[*i64r].cells;
             let l2 = l2_common(u32f, n, u64f, n, length)?;

@@ -377,7 +377,7 @@ pub fn plot_error_vs_cost(points: &[CostPoint], title: &str, png: &Path) -> Resu
         let (lo, hi) = v.fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
             (lo.min(x), hi.max(x))
         });
-        // A decade-aligned range with room for the labels.
+        // Room around the points for their labels.
         (lo / 2.0)..(hi * 3.0)
     };
     let x = span(&mut good.iter().map(|p| p.wall_s));

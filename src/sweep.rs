@@ -95,7 +95,7 @@ impl Axis {
                     "{flag} {text}: range {a}..{b} is empty (it is inclusive and needs a ≤ b)"
                 );
                 ensure!(
-                    b - a < MAX_VALUES as i64,
+                    b.checked_sub(a).is_some_and(|d| d < MAX_VALUES as i64),
                     "{flag} {text}: range {a}..{b} has more than {MAX_VALUES} values"
                 );
                 for v in a..=b {
@@ -251,33 +251,32 @@ pub fn contact_regions(x: &[DVec3], skip: usize, distance: f64) -> usize {
         let d = i.abs_diff(j);
         d.min(n - d)
     };
-    let mut close = vec![false; n * n];
+    // Close pairs (i < j) as a set: memory grows with the contacts, not n².
+    let mut close = std::collections::HashSet::new();
     for i in 0..n {
         for j in i + 1..n {
             if sep(i, j) > skip && x[i].distance(x[j]) < distance {
-                close[i * n + j] = true;
+                close.insert((i, j));
             }
         }
     }
     let canon = |i: usize, j: usize| if i < j { (i, j) } else { (j, i) };
-    let mut seen = vec![false; n * n];
+    let mut pairs: Vec<(usize, usize)> = close.iter().copied().collect();
+    pairs.sort_unstable();
+    let mut seen = std::collections::HashSet::new();
     let mut regions = 0;
     let mut stack = Vec::new();
-    for start in 0..n * n {
-        if !close[start] || seen[start] {
+    for start in pairs {
+        if !seen.insert(start) {
             continue;
         }
         regions += 1;
-        seen[start] = true;
         stack.push(start);
-        while let Some(k) = stack.pop() {
-            let (i, j) = (k / n, k % n);
+        while let Some((i, j)) = stack.pop() {
             for di in [n - 1, 0, 1] {
                 for dj in [n - 1, 0, 1] {
-                    let (a, b) = canon((i + di) % n, (j + dj) % n);
-                    let m = a * n + b;
-                    if a != b && close[m] && !seen[m] {
-                        seen[m] = true;
+                    let m = canon((i + di) % n, (j + dj) % n);
+                    if m.0 != m.1 && close.contains(&m) && seen.insert(m) {
                         stack.push(m);
                     }
                 }
@@ -288,14 +287,17 @@ pub fn contact_regions(x: &[DVec3], skip: usize, distance: f64) -> usize {
 }
 
 /// Classify the final centreline `x`, given |Wr| at the middle of the run
-/// (for telling a growing instability from a settled circle). `skip` and
-/// `contact_distance` are as in [`contact_regions`].
-pub fn classify(x: &[DVec3], writhe_mid: f64, skip: usize, contact_distance: f64) -> Class {
+/// (for telling a growing instability from a settled circle; None: not
+/// known, so never *growing*). `skip` and `contact_distance` are as in
+/// [`contact_regions`].
+pub fn classify(x: &[DVec3], writhe_mid: Option<f64>, skip: usize, contact_distance: f64) -> Class {
     let deviation = circle_deviation(x);
     let writhe = topology::writhe(x);
     let state = if deviation.is_nan() || deviation >= CIRCLE_TOLERANCE {
         State::Buckled
-    } else if writhe.abs() >= GROWTH_FLOOR && writhe.abs() >= GROWTH_FACTOR * writhe_mid.abs() {
+    } else if writhe_mid.is_some_and(|mid| {
+        writhe.abs() >= GROWTH_FLOOR && writhe.abs() >= GROWTH_FACTOR * mid.abs()
+    }) {
         State::Growing
     } else {
         State::Circle
@@ -399,7 +401,14 @@ impl Plan {
             cols,
             end,
         };
-        for (name, _, _, scene) in plan.cases() {
+        let cases = plan.cases();
+        for (i, (name, ..)) in cases.iter().enumerate() {
+            ensure!(
+                !cases[..i].iter().any(|c| &c.0 == name),
+                "two cases would both be named {name} (values closer than 1e-4); give values that differ more"
+            );
+        }
+        for (name, _, _, scene) in cases {
             scene
                 .validate()
                 .map_err(|p| anyhow::anyhow!("case {name}: {}", p.join("; ")))?;
@@ -450,7 +459,8 @@ fn short(p: Param) -> &'static str {
     }
 }
 
-/// A value in a directory name: up to 4 significant digits, no trailing zeros.
+/// A value in a directory name: at most 4 decimals, no trailing zeros
+/// (`Plan::new` refuses values that this makes equal).
 fn fmt_value(v: f64) -> String {
     let s = format!("{:.4}", v);
     let s = s.trim_end_matches('0').trim_end_matches('.');
@@ -580,7 +590,7 @@ fn same_plan(dir: &Path, plan: &Plan) -> Result<()> {
         && old.end == plan.end;
     ensure!(
         same,
-        "{} holds another sweep (of '{}' over {}); choose another --out to keep its results",
+        "{} holds another sweep (of '{}' over {}); choose another output directory to keep its results",
         dir.display(),
         old.scene_key,
         old.rows
@@ -603,39 +613,46 @@ pub fn read_info(case_dir: &Path) -> Option<RunInfo> {
 pub type Final = Option<(Vec<DVec3>, Vec<DMat3>)>;
 
 /// The result of an earlier completed run of exactly `scene` in `case_dir`.
-fn reuse(case_dir: &Path, scene: &Scene) -> Option<(CaseResult, Final)> {
+/// A run that ended (completed, or stopped by a blow-up: both are
+/// deterministic) of exactly `scene` on `kind` in `case_dir`, read back;
+/// an interrupted one is not reused.
+fn reuse(case_dir: &Path, scene: &Scene, kind: BackendKind) -> Option<(CaseResult, Final)> {
     let info = read_info(case_dir)?;
-    if info.status != "completed" || info.scene != scene.resolved() {
+    let ended = info.status == "completed" || info.status.starts_with("stopped:");
+    if !ended || info.scene != scene.resolved() || info.backend_kind != kind {
         return None;
     }
-    let (_, last) = files_by_step(&case_dir.join("rod"), ".csv").pop()?;
+    let (_, last) = files_by_step(&case_dir.join("rod"), ".csv")
+        .into_iter()
+        .find(|(step, _)| *step == info.steps_done)?;
     let (x, d) = read_rod_csv(&last).ok()?;
-    let sim_scene = scene.resolved();
+    let finite = x.iter().all(|p| p.is_finite());
     let mid = writhe_at_half(case_dir, info.time_reached);
-    let class = classify_scene(&sim_scene, &x, mid);
-    Some((case_result(scene, &info, Some(class)), Some((x, d))))
+    let class = finite.then(|| classify_scene(&scene.resolved(), &x, mid));
+    Some((case_result(scene, &info, class), finite.then_some((x, d))))
 }
 
-/// |Wr| in the diagnostics row nearest to half of `end` (0 when the
-/// diagnostics cannot be read).
-fn writhe_at_half(case_dir: &Path, end: f64) -> f64 {
+/// |Wr| in the diagnostics row nearest to half of `end`; None when the
+/// diagnostics cannot be read or have no row between the start and the end.
+fn writhe_at_half(case_dir: &Path, end: f64) -> Option<f64> {
     let csv = case_dir.join("diagnostics.csv");
     let (Ok(t), Ok(w)) = (
         crate::plot::read_column(&csv, "time"),
         crate::plot::read_column(&csv, "writhe"),
     ) else {
-        return 0.0;
+        return None;
     };
     t.iter()
         .zip(&w)
+        .filter(|(t, _)| **t > 0.0 && **t < end)
         .min_by(|a, b| (a.0 - end / 2.0).abs().total_cmp(&(b.0 - end / 2.0).abs()))
-        .map_or(0.0, |(_, w)| w.abs())
+        .map(|(_, w)| w.abs())
 }
 
 /// Classify with the contact distance of a scene: the δ width c (points
 /// whose δ supports overlap by more than half move with nearly the same
 /// fluid) and neighbours within the δ support 4c skipped.
-pub fn classify_scene(scene: &Scene, x: &[DVec3], writhe_mid: f64) -> Class {
+pub fn classify_scene(scene: &Scene, x: &[DVec3], writhe_mid: Option<f64>) -> Class {
     let r = &scene.rod[0];
     let c = r.delta_width.unwrap_or(scene.grid().h());
     let ds = 2.0 * std::f64::consts::PI * r.radius / r.points as f64;
@@ -691,7 +708,7 @@ pub fn run_or_reuse(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<CaseRun> {
-    if let Some((result, last)) = reuse(case_dir, scene) {
+    if let Some((result, last)) = reuse(case_dir, scene, kind) {
         return Ok(CaseRun {
             result,
             last,
@@ -700,6 +717,12 @@ pub fn run_or_reuse(
         });
     }
     let fluid = create(kind, scene, gpu)?;
+    // Files of an unfinished earlier run (snapshots of other steps) must not
+    // be mistaken for this run's.
+    if case_dir.exists() {
+        std::fs::remove_dir_all(case_dir)
+            .with_context(|| format!("cannot clear {}", case_dir.display()))?;
+    }
     let steps = scene.steps();
     let mut info = RunInfo::new(key, scene, kind, fluid.as_ref(), steps);
     let mut rundir = RunDir::create(case_dir, true, scene.time.dt)?;
@@ -858,19 +881,32 @@ fn cell_text(c: &CaseResult) -> String {
 pub const TILE: [u32; 2] = [360, 180];
 const CAPTION: u32 = 26;
 const HEADER: u32 = 24;
-const ROW_HEADER: u32 = 90;
 
 /// The montage: one tile per case (top and oblique view of the final
 /// shape) with a caption, rows and columns labelled with the parameters.
 pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Result<()> {
     ensure!(!s.cases.is_empty(), "no case has finished");
+    // A montage of an earlier try must not pass for this one's.
+    if path.exists() {
+        std::fs::remove_file(path).with_context(|| format!("cannot replace {}", path.display()))?;
+    }
     let ctx = crate::observers::render_context()?;
     let mut renderer = Renderer::new(&ctx, TILE[0], TILE[1])?;
+    let row_label =
+        |l: &String| format!("{} = {l}", s.rows.as_ref().map_or("", |r| r.param.symbol()));
+    let row_header = s.rows.as_ref().map_or(8, |r| {
+        r.labels
+            .iter()
+            .map(|l| text_size(&row_label(l), 2).0)
+            .max()
+            .unwrap_or(0)
+            + 16
+    });
     let nrows = s.rows.as_ref().map_or(1, |r| r.values.len()) as u32;
     let ncols = s.cols.values.len() as u32;
     let (tw, th) = (TILE[0], TILE[1] + CAPTION);
     let mut img = image::RgbaImage::from_pixel(
-        ROW_HEADER + ncols * tw,
+        row_header + ncols * tw,
         HEADER + nrows * th,
         image::Rgba([255, 255, 255, 255]),
     );
@@ -880,7 +916,7 @@ pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Resu
         let (w, _) = text_size(&text, 2);
         draw_text(
             &mut img,
-            ROW_HEADER + c as u32 * tw + tw.saturating_sub(w) / 2,
+            row_header + c as u32 * tw + tw.saturating_sub(w) / 2,
             4,
             &text,
             2,
@@ -889,7 +925,7 @@ pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Resu
     }
     if let Some(rows) = &s.rows {
         for (r, l) in rows.labels.iter().enumerate() {
-            let text = format!("{} = {l}", rows.param.symbol());
+            let text = row_label(l);
             draw_text(
                 &mut img,
                 4,
@@ -904,7 +940,7 @@ pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Resu
     let c = base.rod[0].delta_width.expect("resolved");
     for (case, fin) in s.cases.iter().zip(finals) {
         let (x0, y0) = (
-            ROW_HEADER + case.col as u32 * tw,
+            row_header + case.col as u32 * tw,
             HEADER + case.row as u32 * th,
         );
         if let Some((x, d)) = fin {

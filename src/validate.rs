@@ -289,11 +289,19 @@ pub fn run(
         _render_ctx: render_ctx,
     };
     let mut md = String::new();
-    let command = if budget.cells.is_some() {
-        "cargo run --release -- validate --smoke"
-    } else {
-        "cargo run --release -- validate"
-    };
+    let command = format!(
+        "cargo run --release -- validate{}{}",
+        if budget.cells.is_some() {
+            " --smoke"
+        } else {
+            ""
+        },
+        match kind {
+            BackendKind::Auto => "",
+            BackendKind::Cpu => " --backend cpu",
+            BackendKind::Gpu => " --backend gpu",
+        }
+    );
     let _ = writeln!(md, "# Validation of ibrod against the paper\n");
     let _ = writeln!(
         md,
@@ -375,12 +383,16 @@ fn michell(cx: &mut Ctx, md: &mut String) -> Result<()> {
         let col: Vec<&CaseResult> = s.cases.iter().filter(|c| c.col == k).collect();
         let stable = col
             .iter()
-            .filter(|c| c.class.is_some_and(|x| x.state == State::Circle))
+            .filter(|c| {
+                c.status == "completed" && c.class.is_some_and(|x| x.state == State::Circle)
+            })
             .map(|c| c.twists)
             .max();
         let unstable = col
             .iter()
-            .filter(|c| c.class.is_some_and(|x| x.state != State::Circle))
+            .filter(|c| {
+                c.status == "completed" && c.class.is_some_and(|x| x.state != State::Circle)
+            })
             .map(|c| c.twists)
             .min();
         let agree = col.iter().all(|c| c.agrees() == Some(true));

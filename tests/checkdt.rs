@@ -65,3 +65,24 @@ fn refuses_too_short_trials() {
     .to_string();
     assert!(e.contains("--steps 5"), "{e}");
 }
+
+/// A scene whose own Δt is far too large: the search halves until stable
+/// and says the scene's Δt is unstable.
+#[test]
+fn an_unstable_scene_dt_is_called_unstable() {
+    let mut s = small();
+    s.time.dt = 2.0;
+    let o = search(
+        &s,
+        20,
+        1,
+        BackendKind::Cpu,
+        &GpuOptions::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let good = o.stable_dt.expect("halving from 2 s finds a stable Δt");
+    assert!(good < 2.0 && !o.trials[0].stable, "{o:?}");
+    let v = verdict(&o, 20);
+    assert!(v.contains("UNSTABLE"), "{v}");
+}

@@ -36,6 +36,11 @@ fn axis_lists_ranges_and_fractions() {
         (Param::Twists, "1.5", "not an integer"),
         (Param::Twists, "1..x", "integer range"),
         (Param::Twists, "0..100", "more than 64"),
+        (
+            Param::Twists,
+            "-9223372036854775808..9223372036854775807",
+            "more than 64",
+        ),
         (Param::TwistRatio, "0", "> 0"),
         (Param::TwistRatio, "-1/3", "> 0"),
         (Param::TwistRatio, "1/0", "divides by zero"),
@@ -107,6 +112,18 @@ fn plans_take_one_or_two_axes_and_check_every_case() {
     let plan = Plan::new("quick", quick.clone(), vec![r("1,2")], None).unwrap();
     assert!(plan.rows.is_none());
     assert_eq!(plan.cases().len(), 2);
+
+    // Values that would share a directory name are refused.
+    let e = Plan::new(
+        "quick",
+        quick.clone(),
+        vec![Axis::parse(Param::Perturbation, "0.00001,0.00002").unwrap()],
+        None,
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("both be named eps0"), "{e}");
 
     // A case the scene rules reject is named before anything runs.
     let mut bad = quick.clone();
@@ -226,7 +243,7 @@ fn contact_regions_count_connected_touches() {
 #[test]
 fn classify_circle_growing_and_buckled() {
     let ring = circle(100, 2.5);
-    let c = classify(&ring, 0.0, 8, 0.3);
+    let c = classify(&ring, None, 8, 0.3);
     assert_eq!(c.state, State::Circle);
     assert_eq!(c.contacts, 0);
     assert!(c.writhe.abs() < 1e-12, "{}", c.writhe);
@@ -241,17 +258,22 @@ fn classify_circle_growing_and_buckled() {
             DVec3::new(rho * t.cos(), rho * t.sin(), 0.125 * (3.0 * t).sin())
         })
         .collect();
-    let w = classify(&wavy, 0.0, 16, 0.3);
+    let w = classify(&wavy, None, 16, 0.3);
     assert!(w.deviation < CIRCLE_TOLERANCE, "{}", w.deviation);
     let wr = w.writhe.abs();
     assert!(wr > 1e-4, "test curve must have some writhe: {wr}");
-    assert_eq!(classify(&wavy, wr / 10.0, 16, 0.3).state, State::Growing);
-    assert_eq!(classify(&wavy, wr / 10.0, 16, 0.3).contacts, 0);
+    assert_eq!(
+        classify(&wavy, Some(wr / 10.0), 16, 0.3).state,
+        State::Growing
+    );
+    assert_eq!(classify(&wavy, Some(wr / 10.0), 16, 0.3).contacts, 0);
+    // Without a mid-run Wr, growth is not claimed.
+    assert_eq!(w.state, State::Circle);
     // The same shape with Wr not growing is a (perturbed) circle.
-    assert_eq!(classify(&wavy, wr, 16, 0.3).state, State::Circle);
+    assert_eq!(classify(&wavy, Some(wr), 16, 0.3).state, State::Circle);
 
     // Two strands (a flattened, coiled ring) have buckled, one contact.
-    let b = classify(&two_strands(60, 6.0, 0.1), 0.0, 8, 0.3);
+    let b = classify(&two_strands(60, 6.0, 0.1), None, 8, 0.3);
     assert_eq!(b.state, State::Buckled);
     assert_eq!(b.contacts, 1);
     assert!(b.min_distance < 0.11, "{}", b.min_distance);
