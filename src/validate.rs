@@ -127,6 +127,9 @@ struct Ctx<'a> {
     stop: &'a AtomicBool,
     /// Every run: (name, case).
     runs: Vec<(String, CaseResult)>,
+    /// One line per check for the summary at the top: (agrees with the
+    /// paper, or None for a measurement without a pass mark; text).
+    verdicts: Vec<(Option<bool>, String)>,
     renderer: Option<Renderer>,
     _render_ctx: Option<crate::gpu::GpuContext>,
 }
@@ -285,6 +288,7 @@ pub fn run(
         gpu,
         stop,
         runs: Vec::new(),
+        verdicts: Vec::new(),
         renderer,
         _render_ctx: render_ctx,
     };
@@ -324,16 +328,33 @@ pub fn run(
         );
     }
 
-    michell(&mut cx, &mut md)?;
-    fig3(&mut cx, &mut md)?;
-    shapes(&mut cx, &mut md)?;
-    fig8(&mut cx, &mut md)?;
-    fig9(&mut cx, &mut md)?;
-    lengths(&cx, &mut md);
-    convergence(&mut cx, &mut md)?;
+    let mut body = String::new();
+    michell(&mut cx, &mut body)?;
+    fig3(&mut cx, &mut body)?;
+    shapes(&mut cx, &mut body)?;
+    fig8(&mut cx, &mut body)?;
+    fig9(&mut cx, &mut body)?;
+    lengths(&mut cx, &mut body);
+    convergence(&mut cx, &mut body)?;
+    let _ = writeln!(md, "## Summary\n");
+    for (ok, line) in &cx.verdicts {
+        let mark = match ok {
+            Some(true) => "✔",
+            Some(false) => "✘",
+            None => "•",
+        };
+        let _ = writeln!(md, "- {mark} {line}");
+    }
+    let _ = writeln!(md);
+    md.push_str(&body);
+    let run_wall: f64 = cx.runs.iter().map(|(_, c)| c.wall_s).sum();
     let _ = writeln!(
         md,
-        "\n---\nTotal wall time of this validation: {:.1} min (reused runs count their original time in the tables, not here).",
+        "\n---\nThe {} runs took {:.0} min of wall time when they ran (on this machine, at times sharing it \
+         with other work, so their wall times are not benchmarks; the convergence tables are rerun by every \
+         validation). This invocation took {:.1} min.",
+        cx.runs.len(),
+        run_wall / 60.0,
         started.elapsed().as_secs_f64() / 60.0
     );
     std::fs::write(&paths.report, &md)
@@ -409,6 +430,15 @@ fn michell(cx: &mut Ctx, md: &mut String) -> Result<()> {
             }
         );
     }
+    let n_agree = s.cases.iter().filter(|c| c.agrees() == Some(true)).count();
+    cx.verdicts.push((
+        Some(n_agree == s.cases.len()),
+        format!(
+            "Michell's criterion: {n_agree} of {} sweep cases ({} a3/a ratios) on the predicted side of p = √3·a/a3.",
+            s.cases.len(),
+            s.cols.values.len()
+        ),
+    ));
     let disagree: Vec<String> = s
         .cases
         .iter()
@@ -437,6 +467,17 @@ fn fig3(cx: &mut Ctx, md: &mut String) -> Result<()> {
             worst = (d, step as f64 * scene.time.dt);
         }
     }
+    let relaxed = r.status == "completed" && r.class.is_some_and(|c| c.state == State::Circle);
+    cx.verdicts.push((
+        Some(relaxed),
+        format!(
+            "Figure 3 (p = 2, ε = 10): {} (largest deviation {:.3} of the radius, {:.1e} at t = {} s).",
+            if relaxed { "relaxes back to the circle" } else { "does NOT relax back to the circle" },
+            worst.0,
+            r.class.map_or(f64::NAN, |c| c.deviation),
+            r.time
+        ),
+    ));
     let _ = writeln!(md, "## Figure 3: a strong perturbation relaxes back\n");
     let _ = writeln!(
         md,
@@ -468,23 +509,24 @@ fn shapes(cx: &mut Ctx, md: &mut String) -> Result<()> {
     );
     let _ = writeln!(
         md,
-        "| scene | p | paper | state | contact regions | Wr | Tw | Lk | min distance / c |\n|---|---|---|---|---|---|---|---|---|"
+        "| scene | p | paper | state | contact regions | Wr | Tw | Lk | min distance / c | self-crossings |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     let mut pics = Vec::new();
-    for (key, paper) in [
-        ("fig4", "plectoneme"),
-        ("fig5", "three loops, three contact points"),
-        ("fig6", "clover, four contact points"),
+    for (key, paper, want) in [
+        ("fig4", "plectoneme", 1),
+        ("fig5", "three loops, three contact points", 3),
+        ("fig6", "clover, four contact points", 4),
     ] {
         let scene = cx.scene(key, cx.budget.shapes_end)?;
         let (r, fin) = cx.run(key, &scene)?;
         let c = scene.resolved().rod[0].delta_width.expect("resolved");
         let tw = last_diag(&cx.paths.work.join(key), "twist");
+        let crossings = crossings_text(&cx.paths.work.join(key));
         match r.class {
             Some(k) => {
                 let _ = writeln!(
                     md,
-                    "| {key} | {} | {paper} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |",
+                    "| {key} | {} | {paper} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {crossings} |",
                     r.twists,
                     k.state.as_str(),
                     k.contacts,
@@ -497,11 +539,29 @@ fn shapes(cx: &mut Ctx, md: &mut String) -> Result<()> {
             None => {
                 let _ = writeln!(
                     md,
-                    "| {key} | {} | {paper} | {} | | | | | |",
+                    "| {key} | {} | {paper} | {} | | | | | | |",
                     r.twists, r.status
                 );
             }
         }
+        let ok = r.status == "completed"
+            && r.crossings == 0
+            && r.class
+                .is_some_and(|k| k.state == State::Buckled && k.contacts == want);
+        cx.verdicts.push((
+            Some(ok),
+            format!(
+                "{key} (p = {}): {} with {} contact region(s){}; paper: {paper}.",
+                r.twists,
+                r.class.map_or("no final state", |k| k.state.as_str()),
+                r.class.map_or(0, |k| k.contacts),
+                if r.crossings > 0 {
+                    format!(", after {} self-crossing(s) ({crossings})", r.crossings)
+                } else {
+                    String::new()
+                }
+            ),
+        ));
         if let Some((x, d)) = fin {
             pics.push(cx.picture(&format!("{key}-final.png"), &scene, r.time, &x, &d));
         }
@@ -511,6 +571,25 @@ fn shapes(cx: &mut Ctx, md: &mut String) -> Result<()> {
         let _ = writeln!(md, "{p}\n");
     }
     Ok(())
+}
+
+/// "none", or each detected crossing as "t = 68.7 s, Lk 7 → 3".
+fn crossings_text(dir: &Path) -> String {
+    let list = sweep::read_info(dir)
+        .map(|i| i.crossings)
+        .unwrap_or_default();
+    if list.is_empty() {
+        return "none".into();
+    }
+    list.iter()
+        .map(|c| {
+            format!(
+                "t = {:.1} s, Lk {:.0} → {:.0}",
+                c.time, c.link_before, c.link_after
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// The last value of a diagnostics column of a run directory.
@@ -543,14 +622,35 @@ fn fig8(cx: &mut Ctx, md: &mut String) -> Result<()> {
     );
     let _ = writeln!(
         md,
-        "| ε | state | contact regions | Wr | min distance |\n|---|---|---|---|---|"
+        "| ε | paper | state | contact regions | Wr | min distance |\n|---|---|---|---|---|---|"
     );
+    // The paper's intervals and the contact regions of their shapes.
+    let paper = |e: f64| -> (&'static str, usize) {
+        if e <= 0.175 {
+            ("(a) clover", 3)
+        } else if e < 0.3 {
+            ("(b) two contact points", 2)
+        } else if e < 0.375 {
+            ("(c) two separated sets of contacts", 2)
+        } else {
+            ("(d) plectoneme", 1)
+        }
+    };
+    let mut matched = 0;
     for c in &s.cases {
+        let (shape, want) = paper(c.perturbation);
+        if c.status == "completed"
+            && c.crossings == 0
+            && c.class
+                .is_some_and(|k| k.state == State::Buckled && k.contacts == want)
+        {
+            matched += 1;
+        }
         match c.class {
             Some(k) => {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {:.3} | {:.3e} |",
+                    "| {} | {shape} | {} | {} | {:.3} | {:.3e} |",
                     c.perturbation,
                     k.state.as_str(),
                     k.contacts,
@@ -559,10 +659,19 @@ fn fig8(cx: &mut Ctx, md: &mut String) -> Result<()> {
                 );
             }
             None => {
-                let _ = writeln!(md, "| {} | {} | | | |", c.perturbation, c.status);
+                let _ = writeln!(md, "| {} | {shape} | {} | | | |", c.perturbation, c.status);
             }
         }
     }
+    cx.verdicts.push((
+        Some(matched == s.cases.len()),
+        format!(
+            "Figure 8 (p = 5, ε = {}): {matched} of {} final shapes have the contact regions of the paper's shape \
+             for their ε interval (clover 3, two contact points 2, two sets 2, plectoneme 1).",
+            b.fig8_eps,
+            s.cases.len()
+        ),
+    ));
     let img = cx.paths.images.join("fig8-montage.png");
     if img.exists() {
         let _ = writeln!(md, "\n![Figure 8 sweep]({})\n", cx.link(&img));
@@ -591,9 +700,26 @@ fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
         scene.resolved().rod[0].delta_width.expect("resolved"),
         r.time
     );
+    let crossed = info.as_ref().is_some_and(|i| !i.crossings.is_empty());
+    cx.verdicts.push((
+        Some(crossed),
+        format!(
+            "Figure 9 (p = 2, n_r = {}): {}; the paper's run crossed between t = 118 s and 136 s and Tw dropped to 0.",
+            rs.points,
+            if crossed {
+                format!("self-crossing detected ({})", crossings_text(&dir))
+            } else {
+                format!("no self-crossing in {} s (Tw {:.2} → {:.2})", r.time, tw_start, tw_end)
+            }
+        ),
+    ));
     match info.as_ref().map(|i| i.crossings.as_slice()) {
         Some([]) | None => {
-            let _ = writeln!(md, "**No self-crossing was detected** in this run.\n");
+            let _ = writeln!(
+                md,
+                "**No self-crossing was detected** in this run, where the paper's crossed between t = 118 s and \
+                 136 s (its frames (c) and (d)).\n"
+            );
         }
         Some(list) => {
             for c in list {
@@ -629,7 +755,7 @@ fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
     Ok(())
 }
 
-fn lengths(cx: &Ctx, md: &mut String) {
+fn lengths(cx: &mut Ctx, md: &mut String) {
     let _ = writeln!(md, "## Rod length\n");
     let worst = cx
         .runs
@@ -645,6 +771,16 @@ fn lengths(cx: &Ctx, md: &mut String) {
                 .map(|d| format!("{n} ({:+.2}%)", d * 100.0))
         })
         .collect();
+    if let Some((_, d)) = worst {
+        cx.verdicts.push((
+            Some(over.is_empty()),
+            format!(
+                "Rod length: the largest change over {} runs is {:.3}% (paper: under 2%).",
+                cx.runs.len(),
+                d.abs() * 100.0
+            ),
+        ));
+    }
     match worst {
         Some((n, d)) => {
             let _ = writeln!(
@@ -684,6 +820,34 @@ fn convergence(cx: &mut Ctx, md: &mut String) -> Result<()> {
         let kinds = [cx.kind];
         println!("validate: convergence ladder {rungs:?} to t = {end} s");
         let r = converge::run(rungs, *end, &kinds, cx.gpu, *width, true, &out)?;
+        let ratios: Vec<String> = r
+            .ratios
+            .iter()
+            .map(|q| {
+                format!(
+                    "m = {}: {:.2}, {:.2}, {:.2}",
+                    q.m, q.ratio[0], q.ratio[1], q.ratio[2]
+                )
+            })
+            .collect();
+        let precision = r
+            .precision
+            .as_ref()
+            .map_or("no f32-vs-f64 row".to_string(), |p| {
+                format!(
+                    "f32 GPU against f64 CPU on {}³: relative L² difference {:.1e}",
+                    p.cells,
+                    p.relative.iter().fold(0.0f64, |m, v| m.max(*v))
+                )
+            });
+        cx.verdicts.push((
+            None,
+            format!(
+                "Convergence ratios (u, v, w) on {} to t = {end} s: {} (paper: 1.86–2.22 at t = 40 s on 32³…256³); {precision}.",
+                rungs.iter().map(|n| format!("{n}³")).collect::<Vec<_>>().join("/"),
+                ratios.join("; ")
+            ),
+        ));
         let rung_list = rungs
             .iter()
             .map(|n| n.to_string())
