@@ -52,7 +52,7 @@ impl Budget {
             fig8_eps: "0.1,0.25,0.325,0.4".into(),
             fig8_end: 150.0,
             fig3_end: 100.0,
-            fig9_end: 200.0,
+            fig9_end: 400.0,
             ladders: vec![
                 (vec![16, 32, 64], 2.0, Some(converge::REDUCED_DELTA_WIDTH)),
                 (vec![32, 64, 128], 4.0, None),
@@ -512,6 +512,7 @@ fn shapes(cx: &mut Ctx, md: &mut String) -> Result<()> {
         "| scene | p | paper | state | contact regions | Wr | Tw | Lk | min distance / c | self-crossings |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     let mut pics = Vec::new();
+    let mut refined = Vec::new();
     for (key, paper, want) in [
         ("fig4", "plectoneme", 1),
         ("fig5", "three loops, three contact points", 3),
@@ -565,11 +566,58 @@ fn shapes(cx: &mut Ctx, md: &mut String) -> Result<()> {
         if let Some((x, d)) = fin {
             pics.push(cx.picture(&format!("{key}-final.png"), &scene, r.time, &x, &d));
         }
+        if r.crossings > 0 {
+            refined.push((key, scene));
+        }
     }
     let _ = writeln!(md);
+    for (key, scene) in refined {
+        resolution_check(cx, md, key, &scene)?;
+    }
     for p in pics {
         let _ = writeln!(md, "{p}\n");
     }
+    Ok(())
+}
+
+/// A run that crossed itself, again with twice the points (Δs halved, the
+/// paper's remedy) to 30 s past the first crossing: does the crossing go?
+fn resolution_check(cx: &mut Ctx, md: &mut String, key: &str, scene: &Scene) -> Result<()> {
+    let Some(first) =
+        sweep::read_info(&cx.paths.work.join(key)).and_then(|i| i.crossings.first().cloned())
+    else {
+        return Ok(());
+    };
+    let mut fine = scene.clone();
+    fine.rod[0].points *= 2;
+    let end = (first.time + 30.0).min(scene.time.end);
+    fine.time.end = end;
+    fine.output.rod_every = crate::scene::steps_for(end, fine.time.dt)
+        .div_ceil(20)
+        .max(1);
+    let fine_key = format!("{key}-n{}", fine.rod[0].points);
+    let (r, _) = cx.run(&fine_key, &fine)?;
+    let crossings = crossings_text(&cx.paths.work.join(&fine_key));
+    let _ = writeln!(
+        md,
+        "Resolution check: {key} crossed itself at t = {:.1} s with n_r = {}. The same scene with n_r = {} to \
+         t = {:.0} s: self-crossings {crossings}; {} with {} contact region(s), Wr {:.3}, minimum distance {:.2e} cm.\n",
+        first.time,
+        scene.rod[0].points,
+        fine.rod[0].points,
+        r.time,
+        r.class.map_or("no final state", |k| k.state.as_str()),
+        r.class.map_or(0, |k| k.contacts),
+        r.class.map_or(f64::NAN, |k| k.writhe),
+        r.class.map_or(f64::NAN, |k| k.min_distance)
+    );
+    cx.verdicts.push((
+        None,
+        format!(
+            "{key} with n_r = {} (twice the points) to t = {:.0} s: self-crossings {crossings}.",
+            fine.rod[0].points, r.time
+        ),
+    ));
     Ok(())
 }
 
