@@ -83,9 +83,9 @@ pub fn trial(
         let e = d.elastic_energy + d.kinetic_energy;
         out.max_cfl = out.max_cfl.max(d.cfl);
         out.length_drift = (d.length - d0.length) / d0.length;
-        if !(e.is_finite() && d.length.is_finite()) {
+        if let Some(what) = crate::sim::non_finite(&d) {
             out.stable = false;
-            out.reason = "the state became non-finite".into();
+            out.reason = what;
             break;
         }
         out.energy_growth = out.energy_growth.max((e - e0) / e0.max(f64::MIN_POSITIVE));

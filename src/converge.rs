@@ -37,22 +37,15 @@ pub fn l2_common(
         );
     }
     let r = n_fine / n_coarse;
-    for d in 0..3 {
-        if coarse.c[d].len() != n_coarse.pow(3) {
-            bail!(
-                "coarse field component {d} has {} values, expected {}³ = {}",
-                coarse.c[d].len(),
-                n_coarse,
-                n_coarse.pow(3)
-            );
-        }
-        if fine.c[d].len() != n_fine.pow(3) {
-            bail!(
-                "fine field component {d} has {} values, expected {}³ = {}",
-                fine.c[d].len(),
-                n_fine,
-                n_fine.pow(3)
-            );
+    for (name, field, n) in [("coarse", coarse, n_coarse), ("fine", fine, n_fine)] {
+        for (d, c) in field.c.iter().enumerate() {
+            if c.len() != n.pow(3) {
+                bail!(
+                    "{name} field component {d} has {} values, expected {n}³ = {}",
+                    c.len(),
+                    n.pow(3)
+                );
+            }
         }
     }
     let h = length / n_coarse as f64;

@@ -515,14 +515,19 @@ fn resume(run_dir: &std::path::Path, backend: Option<BackendKind>, gpu: &GpuOpti
 /// Set by Ctrl-C; the time loop checkpoints and stops when it sees it.
 static STOP: AtomicBool = AtomicBool::new(false);
 
-/// The time loop with a progress bar (or log lines) and Ctrl-C handling.
-fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u64) -> Result<()> {
-    // A second Ctrl-C while the checkpoint is written exits at once.
+/// Ctrl-C sets STOP; a second Ctrl-C (while the checkpoint is written)
+/// exits at once.
+fn catch_ctrlc() {
     let _ = ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
     });
+}
+
+/// The time loop with a progress bar (or log lines) and Ctrl-C handling.
+fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u64) -> Result<()> {
+    catch_ctrlc();
     let first = sim.step;
     let interactive = std::io::stderr().is_terminal();
     let bar = interactive.then(|| {
@@ -598,11 +603,7 @@ fn sweep(
         .collect::<Result<Vec<_>>>()?;
     let plan = Plan::new(&key, scene, axes, end)?;
     let dir = out.unwrap_or_else(|| ibrod::sweep::default_dir(&key));
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-    });
+    catch_ctrlc();
     println!(
         "ibrod: sweep of '{key}', {} case(s) to t = {} s, writing to {}",
         plan.cases().len(),
@@ -698,11 +699,7 @@ fn validate(
     } else {
         Budget::full()
     };
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-    });
+    catch_ctrlc();
     match ibrod::validate::run(&paths, &budget, backend, gpu, &STOP) {
         Ok(_) => {
             println!("ibrod: wrote {}", paths.report.display());

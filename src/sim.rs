@@ -562,7 +562,8 @@ pub fn run(
     result
 }
 
-fn non_finite(d: &Diagnostics) -> Option<String> {
+/// The first diagnostic that is not finite, as a message for the stop.
+pub fn non_finite(d: &Diagnostics) -> Option<String> {
     let fields = [
         ("length", d.length),
         ("elastic_energy", d.elastic_energy),

@@ -89,18 +89,9 @@ pub struct Paths {
     pub images: PathBuf,
 }
 
-/// The machine, for the report's header.
+/// The machine, for the report's header: CPU and cores (as `ibrod bench`
+/// names them), memory and the first GPU adapter.
 pub fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     let mem = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|t| {
@@ -116,7 +107,10 @@ pub fn machine() -> String {
     let gpu = adapters
         .first()
         .map_or("no GPU adapter".into(), |a| a.line());
-    format!("{cpu}, {cores} cores, {mem}; GPU adapter: {gpu}")
+    format!(
+        "{}, {mem}; GPU adapter: {gpu}",
+        crate::bench::machine_description()
+    )
 }
 
 struct Ctx<'a> {

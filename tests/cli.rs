@@ -38,6 +38,18 @@ rod_every = 10
     )
 }
 
+/// Assert that a command succeeded (showing both streams if not) and
+/// return its stdout.
+fn succeeded(o: &std::process::Output) -> String {
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    stdout
+}
+
 fn write_scene(dir: &Path, text: &str) -> std::path::PathBuf {
     let p = dir.join("tiny.toml");
     std::fs::write(&p, text).unwrap();
@@ -457,12 +469,7 @@ fn sweep_writes_a_table_per_case_and_continues_where_it_stopped() {
         .env("XDG_RUNTIME_DIR", "/tmp")
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let stdout = succeeded(&o);
     for case in [
         "p1_ratio0.6667",
         "p1_ratio1.5",
@@ -485,8 +492,7 @@ fn sweep_writes_a_table_per_case_and_continues_where_it_stopped() {
         .env("XDG_RUNTIME_DIR", "/tmp")
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success());
+    let stdout = succeeded(&o);
     assert_eq!(
         stdout.matches("reusing the completed run").count(),
         4,
@@ -551,12 +557,7 @@ fn check_dt_prints_trials_and_a_verdict() {
         ])
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let stdout = succeeded(&o);
     assert!(stdout.contains("largest stable Δt"), "{stdout}");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -590,12 +591,7 @@ fn converge_writes_json_and_plot_and_keeps_earlier_results() {
         out.to_str().unwrap(),
     ];
     let o = ibrod().args(args).output().unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    succeeded(&o);
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("converge.json")).unwrap()).unwrap();
     assert_eq!(v["rows"].as_array().unwrap().len(), 2);
@@ -628,12 +624,7 @@ fn validate_smoke_writes_every_section() {
         .env("XDG_RUNTIME_DIR", "/tmp")
         .output()
         .unwrap();
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    succeeded(&o);
     let md = std::fs::read_to_string(&report).unwrap();
     for section in [
         "## Michell's criterion and Figure 7",
