@@ -67,6 +67,10 @@ pub struct Axis {
     pub labels: Vec<String>,
 }
 
+/// |p| beyond this is no ring the scene rules accept (the equilibrium (19)
+/// fails long before), and it keeps p within `i32`.
+pub const MAX_TWISTS: i32 = 1_000_000;
+
 /// At most this many values per axis (a sweep of more is a typo).
 pub const MAX_VALUES: usize = 64;
 
@@ -129,10 +133,16 @@ impl Axis {
         for (v, l) in values.iter().zip(&labels) {
             ensure!(v.is_finite(), "{flag} {text}: '{l}' is not finite");
             match param {
-                Param::Twists => ensure!(
-                    v.fract() == 0.0,
-                    "{flag} {text}: '{l}' is not an integer (a closed ring needs a whole number of twists)"
-                ),
+                Param::Twists => {
+                    ensure!(
+                        v.fract() == 0.0,
+                        "{flag} {text}: '{l}' is not an integer (a closed ring needs a whole number of twists)"
+                    );
+                    ensure!(
+                        v.abs() <= f64::from(MAX_TWISTS),
+                        "{flag} {text}: '{l}' is out of range (|p| ≤ {MAX_TWISTS})"
+                    );
+                }
                 Param::TwistRatio => ensure!(
                     *v > 0.0,
                     "{flag} {text}: '{l}' must be > 0 (a3 = ratio × a)"

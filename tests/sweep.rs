@@ -34,6 +34,7 @@ fn axis_lists_ranges_and_fractions() {
         (Param::Twists, "5..2", "empty"),
         (Param::Twists, "1,,2", "empty item"),
         (Param::Twists, "1.5", "not an integer"),
+        (Param::Twists, "3000000000", "out of range"),
         (Param::Twists, "1..x", "integer range"),
         (Param::Twists, "0..100", "more than 64"),
         (
