@@ -3,25 +3,28 @@
 //! Peskin, SIAM J. Sci. Comput. 2008; equation numbers are the paper's).
 //!
 //! Data flows one way each step: rod loads (CPU, f64) → fluid backend
-//! (spread, solve, interpolate) → rod update. See `../shared/DESIGN.md`.
+//! (spread, solve, interpolate) → rod update. `docs/numerics.md` states the
+//! numerics; `docs/architecture.md` the shape of the code.
+//!
+//! - `rod`: the model (Lagrangian side): rods, shapes, elasticity, topology.
+//! - `fluid`: the Eulerian side: grid, δ kernel, the backend trait, the CPU
+//!   and GPU backends and their selection.
+//! - `device`: the GPU adapter and device, shared by the GPU backend and
+//!   the renderer.
+//! - `scene`: scene files and their validation.
+//! - `run`: the simulation, the runner, its checks and schedule.
+//! - `output`: the run directory, its writers and file formats.
+//! - `render`: the headless renderer.
+//! - `studies`: commands built on runs (bench, converge, check-dt, sweep,
+//!   validate, movie).
 
-pub mod backend;
-pub mod bench;
-pub mod checkdt;
-pub mod checkpoint;
-pub mod converge;
+pub mod device;
 pub mod fluid;
-pub mod gpu;
-pub mod movie;
-pub mod observers;
 pub mod output;
-pub mod plot;
 pub mod render;
 pub mod rod;
+pub mod run;
 pub mod scene;
-pub mod sim;
-pub mod sweep;
-pub mod validate;
-pub mod vtk;
+pub mod studies;
 
-pub use backend::{FluidBackend, RodCoupling, RodVelocity};
+pub use fluid::{FluidBackend, RodCoupling, RodVelocity};

@@ -2,11 +2,11 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use ibrod::backend::{BackendKind, GpuOptions};
-use ibrod::gpu::fluid::FftKind;
+use ibrod::fluid::{BackendKind, GpuOptions};
+use ibrod::fluid::gpu::fluid::FftKind;
 use ibrod::output::{RunDir, slug};
 use ibrod::scene::{BUILTIN, Scene, steps_for};
-use ibrod::sim::{Progress, RunInfo, Simulation};
+use ibrod::run::{Progress, RunInfo, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -244,12 +244,12 @@ fn main() -> ExitCode {
             azimuth,
             elevation,
             out,
-        } => ibrod::movie::rerender(&dir, out.as_deref(), size, glyphs, (azimuth, elevation))
+        } => ibrod::studies::movie::rerender(&dir, out.as_deref(), size, glyphs, (azimuth, elevation))
             .map(|n| println!("ibrod: rendered {n} frames")),
         Command::Movie { dir, fps, out } => {
             let output = out.unwrap_or_else(|| dir.join("movie.mp4"));
             let ffmpeg = std::env::var("IBROD_FFMPEG").unwrap_or_else(|_| "ffmpeg".into());
-            ibrod::movie::encode(&dir.join("frames"), &output, fps, &ffmpeg)
+            ibrod::studies::movie::encode(&dir.join("frames"), &output, fps, &ffmpeg)
                 .map(|()| println!("ibrod: wrote {}", output.display()))
         }
         Command::Scenes => {
@@ -267,7 +267,7 @@ fn main() -> ExitCode {
             points,
             steps,
             json,
-        } => ibrod::bench::run(
+        } => ibrod::studies::bench::run(
             backend,
             &gpu.options(),
             &cells,
@@ -283,7 +283,7 @@ fn main() -> ExitCode {
             delta_width,
             no_precision,
             out,
-        } => ibrod::converge::run(
+        } => ibrod::studies::converge::run(
             &rungs,
             end,
             &backend,
@@ -306,9 +306,9 @@ fn main() -> ExitCode {
         } => sweep(
             &scene,
             [
-                (ibrod::sweep::Param::Twists, twists),
-                (ibrod::sweep::Param::TwistRatio, twist_ratio),
-                (ibrod::sweep::Param::Perturbation, perturbation),
+                (ibrod::studies::sweep::Param::Twists, twists),
+                (ibrod::studies::sweep::Param::TwistRatio, twist_ratio),
+                (ibrod::studies::sweep::Param::Perturbation, perturbation),
             ],
             end,
             out,
@@ -393,11 +393,11 @@ fn info() {
         "  cpu   f64, rustfft/realfft, {} rayon threads (set RAYON_NUM_THREADS to change)",
         rayon::current_num_threads()
     );
-    let adapters = ibrod::gpu::context::list_adapters();
+    let adapters = ibrod::device::list_adapters();
     if adapters.is_empty() {
         println!(
             "  gpu   unavailable: {}",
-            ibrod::gpu::context::NO_ADAPTER_HELP
+            ibrod::device::NO_ADAPTER_HELP
         );
         return;
     }
@@ -444,7 +444,7 @@ fn run(
     for w in scene.warnings() {
         eprintln!("warning: {w}");
     }
-    let fluid = ibrod::backend::create(backend, &scene, gpu)?;
+    let fluid = ibrod::fluid::create(backend, &scene, gpu)?;
     let backend_name = fluid.describe();
     let mut dir = RunDir::create(&out, force, scene.time.dt)?;
     let mut sim = Simulation::new(&scene, fluid);
@@ -470,7 +470,7 @@ fn resume(run_dir: &std::path::Path, backend: Option<BackendKind>, gpu: &GpuOpti
     })?;
     let mut info: RunInfo = serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: not a run.json of this ibrod: {e}", json.display()))?;
-    let (ck, notes) = ibrod::checkpoint::read_newest(run_dir)?;
+    let (ck, notes) = ibrod::output::checkpoint::read_newest(run_dir)?;
     for n in notes {
         eprintln!("warning: {n}");
     }
@@ -485,7 +485,7 @@ fn resume(run_dir: &std::path::Path, backend: Option<BackendKind>, gpu: &GpuOpti
             _ => {}
         }
     }
-    let fluid = ibrod::backend::create(kind, &ck.header.scene, &gpu)?;
+    let fluid = ibrod::fluid::create(kind, &ck.header.scene, &gpu)?;
     let precision = fluid.precision();
     if precision != ck.header.precision {
         eprintln!(
@@ -557,14 +557,14 @@ fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u
             );
         }
     };
-    let mut observers = ibrod::observers::for_scene(sim)?;
-    let result = ibrod::sim::run(sim, dir, info, end_step, &mut observers, &STOP, &mut report);
+    let mut observers = ibrod::output::frames::for_scene(sim)?;
+    let result = ibrod::run::run(sim, dir, info, end_step, &mut observers, &STOP, &mut report);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     // The plot is drawn whatever happened: a stopped run needs it most.
     let png = dir.path.join("diagnostics.png");
-    if let Err(e) = ibrod::plot::plot_diagnostics(&dir.path.join("diagnostics.csv"), &png) {
+    if let Err(e) = ibrod::output::plot::plot_diagnostics(&dir.path.join("diagnostics.csv"), &png) {
         eprintln!("warning: could not draw {}: {e:#}", png.display());
     }
     let drift = info.length_drift.unwrap_or(0.0) * 100.0;
@@ -574,7 +574,7 @@ fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u
     );
     println!("ibrod: outputs in {}", dir.path.display());
     if let Err(e) = &result {
-        if e.is::<ibrod::sim::Interrupted>() {
+        if e.is::<ibrod::run::Interrupted>() {
             eprintln!("ibrod: {e:#}");
             std::process::exit(130);
         }
@@ -588,21 +588,21 @@ fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u
 
 fn sweep(
     scene_arg: &str,
-    axes: [(ibrod::sweep::Param, Option<String>); 3],
+    axes: [(ibrod::studies::sweep::Param, Option<String>); 3],
     end: Option<f64>,
     out: Option<PathBuf>,
     backend: BackendKind,
     gpu: &GpuOptions,
     force: bool,
 ) -> Result<()> {
-    use ibrod::sweep::{Axis, Plan};
+    use ibrod::studies::sweep::{Axis, Plan};
     let (key, scene) = Scene::load(scene_arg)?;
     let axes = axes
         .into_iter()
         .filter_map(|(p, t)| t.map(|t| Axis::parse(p, &t)))
         .collect::<Result<Vec<_>>>()?;
     let plan = Plan::new(&key, scene, axes, end)?;
-    let dir = out.unwrap_or_else(|| ibrod::sweep::default_dir(&key));
+    let dir = out.unwrap_or_else(|| ibrod::studies::sweep::default_dir(&key));
     catch_ctrlc();
     println!(
         "ibrod: sweep of '{key}', {} case(s) to t = {} s, writing to {}",
@@ -617,9 +617,9 @@ fn sweep(
             eprintln!("{label}: step {}/{}  t = {:.2} s", p.step, p.steps, p.time);
         }
     };
-    match ibrod::sweep::run(&plan, &dir, backend, gpu, force, &STOP, &mut progress) {
+    match ibrod::studies::sweep::run(&plan, &dir, backend, gpu, force, &STOP, &mut progress) {
         Ok(summary) => {
-            print!("{}", ibrod::sweep::report(&summary, &dir));
+            print!("{}", ibrod::studies::sweep::report(&summary, &dir));
             let stopped: Vec<&str> = summary
                 .cases
                 .iter()
@@ -636,7 +636,7 @@ fn sweep(
                 )
             }
         }
-        Err(e) if e.is::<ibrod::sim::Interrupted>() => {
+        Err(e) if e.is::<ibrod::run::Interrupted>() => {
             eprintln!("ibrod: {e:#}");
             eprintln!(
                 "ibrod: run the same command again to continue the sweep in {}",
@@ -661,16 +661,16 @@ fn check_dt(
         "ibrod: trial runs of '{key}' ({}³, {} points), {steps} steps each, from Δt = {} s",
         scene.domain.cells, scene.rod[0].points, scene.time.dt
     );
-    ibrod::checkdt::print_trial_header();
-    let outcome = ibrod::checkdt::search(
+    ibrod::studies::checkdt::print_trial_header();
+    let outcome = ibrod::studies::checkdt::search(
         &scene,
         steps,
         refine,
         backend,
         gpu,
-        &mut ibrod::checkdt::print_trial,
+        &mut ibrod::studies::checkdt::print_trial,
     )?;
-    println!("{}", ibrod::checkdt::verdict(&outcome, steps));
+    println!("{}", ibrod::studies::checkdt::verdict(&outcome, steps));
     if let Some(path) = json {
         std::fs::write(path, serde_json::to_string_pretty(&outcome)? + "\n")
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
@@ -687,25 +687,25 @@ fn validate(
     backend: BackendKind,
     gpu: &GpuOptions,
 ) -> Result<()> {
-    use ibrod::validate::{Budget, Paths};
+    use ibrod::studies::validate::{Budget, Paths};
     let paths = Paths {
         work,
         report,
         images,
     };
-    ibrod::validate::check_paths(&paths)?;
+    ibrod::studies::validate::check_paths(&paths)?;
     let budget = if smoke {
         Budget::smoke()
     } else {
         Budget::full()
     };
     catch_ctrlc();
-    match ibrod::validate::run(&paths, &budget, backend, gpu, &STOP) {
+    match ibrod::studies::validate::run(&paths, &budget, backend, gpu, &STOP) {
         Ok(_) => {
             println!("ibrod: wrote {}", paths.report.display());
             Ok(())
         }
-        Err(e) if e.is::<ibrod::sim::Interrupted>() => {
+        Err(e) if e.is::<ibrod::run::Interrupted>() => {
             eprintln!("ibrod: {e:#}");
             eprintln!(
                 "ibrod: run the same command again to continue; completed runs in {} are reused",

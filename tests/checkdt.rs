@@ -1,7 +1,7 @@
 //! `ibrod check-dt`: trial runs find a bracket of stable and unstable Δt.
 
-use ibrod::backend::{BackendKind, GpuOptions};
-use ibrod::checkdt::{search, trial, verdict};
+use ibrod::fluid::{BackendKind, GpuOptions};
+use ibrod::studies::checkdt::{search, trial, verdict};
 use ibrod::scene::Scene;
 
 /// The quick ring on a 16³ grid with 50 points: cheap trials.

@@ -1,8 +1,8 @@
 //! The convergence study (`ibrod converge`): the L²-on-common-nodes
 //! comparison on analytic fields, and a reduced 16³/32³/64³ ladder on the CPU.
 
-use ibrod::backend::{BackendKind, GpuOptions};
-use ibrod::converge::{REDUCED_DELTA_WIDTH, l2_common, run_ladder, rung_scene};
+use ibrod::fluid::{BackendKind, GpuOptions};
+use ibrod::studies::converge::{REDUCED_DELTA_WIDTH, l2_common, run_ladder, rung_scene};
 use ibrod::fluid::VectorField;
 use std::f64::consts::PI;
 
@@ -206,7 +206,7 @@ fn precision_row_and_cost_points() {
     // The ladder's two CPU rungs and the GPU run of the coarsest one.
     assert_eq!(r.rows.len(), 3);
     assert_eq!(r.rows[2].cells, 16);
-    assert_eq!(r.rows[2].precision, ibrod::backend::Precision::F32);
+    assert_eq!(r.rows[2].precision, ibrod::fluid::Precision::F32);
     let p = r.precision.as_ref().expect("precision row");
     assert_eq!(p.cells, 16);
     for q in p.relative {
@@ -219,30 +219,30 @@ fn precision_row_and_cost_points() {
         ratio < 3e-5,
         "precision error is {ratio} of the discretisation error"
     );
-    let pts = ibrod::converge::cost_points(&r);
+    let pts = ibrod::studies::converge::cost_points(&r);
     // One point per rung with a finer neighbour, plus the precision point.
     assert_eq!(pts.len(), 2, "{pts:?}");
     assert_eq!(pts[0].label, "16³");
     assert!(pts.iter().all(|q| q.wall_s > 0.0 && q.error > 0.0));
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("cost.png");
-    ibrod::plot::plot_error_vs_cost(&pts, "test", &png).unwrap();
+    ibrod::output::plot::plot_error_vs_cost(&pts, "test", &png).unwrap();
     let img = image::open(&png).unwrap();
     assert_eq!((img.width(), img.height()), (1000, 720));
-    let text = ibrod::converge::report_text(&r);
+    let text = ibrod::studies::converge::report_text(&r);
     assert!(text.contains("precision on 16³"), "{text}");
 }
 
 #[test]
 fn cost_plot_rejects_points_a_log_axis_cannot_show() {
     let tmp = tempfile::tempdir().unwrap();
-    let pts = [ibrod::plot::CostPoint {
+    let pts = [ibrod::output::plot::CostPoint {
         series: "cpu".into(),
         label: "32³".into(),
         wall_s: 0.0,
         error: 1.0,
     }];
-    let e = ibrod::plot::plot_error_vs_cost(&pts, "t", &tmp.path().join("x.png"))
+    let e = ibrod::output::plot::plot_error_vs_cost(&pts, "t", &tmp.path().join("x.png"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("positive"), "{e}");

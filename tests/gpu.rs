@@ -4,10 +4,11 @@
 //! is part of the product, and skipping would hide that it never ran.
 
 use glam::DVec3;
-use ibrod::backend::{FluidBackend, RodCoupling, RodVelocity};
-use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField, coupling, spectral};
-use ibrod::gpu::GpuContext;
-use ibrod::gpu::fluid::{FftKind, GpuFluid};
+use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
+use ibrod::fluid::cpu::{coupling, spectral};
+use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
+use ibrod::device::GpuContext;
+use ibrod::fluid::gpu::fluid::{FftKind, GpuFluid};
 
 fn context() -> GpuContext {
     // SAFETY of the environment: Mesa's WSI only warns without it.
@@ -357,14 +358,14 @@ fn one_step_matches_cpu_with(fft: FftKind) {
     );
 }
 
-fn run_quick(kind: ibrod::backend::BackendKind, steps: u64) -> ibrod::rod::Rod {
+fn run_quick(kind: ibrod::fluid::BackendKind, steps: u64) -> ibrod::rod::Rod {
     let scene = ring_scene(32);
-    let opts = ibrod::backend::GpuOptions {
+    let opts = ibrod::fluid::GpuOptions {
         adapter: None,
         fft: FftKind::Stockham,
     };
-    let backend = ibrod::backend::create(kind, &scene, &opts).unwrap();
-    let mut sim = ibrod::sim::Simulation::new(&scene, backend);
+    let backend = ibrod::fluid::create(kind, &scene, &opts).unwrap();
+    let mut sim = ibrod::run::Simulation::new(&scene, backend);
     for _ in 0..steps {
         sim.step().unwrap();
     }
@@ -373,7 +374,7 @@ fn run_quick(kind: ibrod::backend::BackendKind, steps: u64) -> ibrod::rod::Rod {
 
 #[test]
 fn quick_scene_200_steps_gpu_matches_cpu_and_reruns_bitwise() {
-    use ibrod::backend::BackendKind;
+    use ibrod::fluid::BackendKind;
     let cpu = run_quick(BackendKind::Cpu, 200);
     let g1 = run_quick(BackendKind::Gpu, 200);
     let g2 = run_quick(BackendKind::Gpu, 200);

@@ -2,10 +2,10 @@
 //! f64), on whatever adapter is present: lavapipe in CI. A missing adapter
 //! fails these tests; they never skip.
 
-use ibrod::fluid::spectral::Fft3;
-use ibrod::gpu::GpuContext;
-use ibrod::gpu::fft::{FftBuffers, GpuFft, Stamps};
-use ibrod::gpu::stockham::StockhamFft;
+use ibrod::fluid::cpu::spectral::Fft3;
+use ibrod::device::GpuContext;
+use ibrod::fluid::gpu::fft::{FftBuffers, GpuFft, Stamps};
+use ibrod::fluid::gpu::stockham::StockhamFft;
 use rustfft::num_complex::Complex64;
 use std::sync::OnceLock;
 

@@ -3,10 +3,10 @@
 //! lavapipe in CI; a machine with no adapter fails these tests loudly (a
 //! skipped GPU test would hide that the path never ran).
 
-use ibrod::gpu::GpuContext;
-use ibrod::gpu::fft::{FftBuffers, GpuFft, Stamps};
-use ibrod::gpu::kernels::STORAGE;
-use ibrod::gpu::vkfft::VkFft;
+use ibrod::device::GpuContext;
+use ibrod::fluid::gpu::fft::{FftBuffers, GpuFft, Stamps};
+use ibrod::fluid::gpu::kernels::STORAGE;
+use ibrod::fluid::gpu::vkfft::VkFft;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex64;
 

@@ -1,6 +1,6 @@
 //! The diagnostics PNG: drawn, decodable, not blank; robust to odd input.
 
-use ibrod::plot::plot_diagnostics;
+use ibrod::output::plot::plot_diagnostics;
 use std::collections::HashSet;
 use std::fmt::Write as _;
 use std::path::Path;

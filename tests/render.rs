@@ -3,7 +3,7 @@
 //! XDG_RUNTIME_DIR (e.g. to /tmp) to silence a harmless Mesa warning.
 
 use glam::{DMat3, DVec2, DVec3};
-use ibrod::gpu::GpuContext;
+use ibrod::device::GpuContext;
 use ibrod::render::{
     Frame, LABEL_ORIGIN, Renderer, RodView, Style, TOP_MARGIN, ViewKind, save_png,
 };

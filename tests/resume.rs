@@ -78,7 +78,7 @@ fn run_and_kill(scene: &Path, out: &Path, after: u64) {
         .unwrap();
     let t0 = Instant::now();
     loop {
-        let newest = ibrod::checkpoint::list(out)
+        let newest = ibrod::output::checkpoint::list(out)
             .first()
             .map(|c| c.0)
             .unwrap_or(0);
@@ -96,7 +96,7 @@ fn run_and_kill(scene: &Path, out: &Path, after: u64) {
     }
     child.kill().unwrap(); // SIGKILL on Unix
     child.wait().unwrap();
-    let newest = ibrod::checkpoint::list(out)[0].0;
+    let newest = ibrod::output::checkpoint::list(out)[0].0;
     assert!(
         newest < STEPS,
         "killed too late to test anything (newest checkpoint {newest})"
@@ -136,8 +136,8 @@ fn assert_same_outputs(a: &Path, b: &Path) {
         );
     }
     // The final fluid state too: the last checkpoints hold it bit for bit.
-    let ca = ibrod::checkpoint::read_newest(a).unwrap().0;
-    let cb = ibrod::checkpoint::read_newest(b).unwrap().0;
+    let ca = ibrod::output::checkpoint::read_newest(a).unwrap().0;
+    let cb = ibrod::output::checkpoint::read_newest(b).unwrap().0;
     assert_eq!(ca.header.step, STEPS);
     assert!(
         ca == cb,
@@ -170,7 +170,7 @@ fn corrupt_newest_checkpoint_falls_back_to_the_previous_one() {
     let killed = tmp.path().join("killed");
     run_straight(&scene, &straight);
     run_and_kill(&scene, &killed, 600);
-    let all = ibrod::checkpoint::list(&killed);
+    let all = ibrod::output::checkpoint::list(&killed);
     assert!(all.len() >= 2, "two checkpoints are kept: {all:?}");
     let (newest_step, newest) = all[0].clone();
     let mut bytes = std::fs::read(&newest).unwrap();
@@ -178,7 +178,7 @@ fn corrupt_newest_checkpoint_falls_back_to_the_previous_one() {
     bytes[mid] ^= 0x40;
     std::fs::write(&newest, &bytes).unwrap();
     assert!(
-        ibrod::checkpoint::Checkpoint::decode(&bytes).is_err(),
+        ibrod::output::checkpoint::Checkpoint::decode(&bytes).is_err(),
         "the checksum must catch a flipped bit"
     );
     let err = resume(&killed);
@@ -210,7 +210,7 @@ fn ctrl_c_writes_a_checkpoint_and_exits_cleanly() {
         .spawn()
         .unwrap();
     let t0 = Instant::now();
-    while ibrod::checkpoint::list(&out).is_empty() {
+    while ibrod::output::checkpoint::list(&out).is_empty() {
         assert!(
             t0.elapsed() < Duration::from_secs(120),
             "no checkpoint appeared"

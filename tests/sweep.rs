@@ -2,9 +2,9 @@
 //! curves, and Michell's stability boundary on a 32³ grid.
 
 use glam::DVec3;
-use ibrod::backend::{BackendKind, GpuOptions};
+use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::scene::Scene;
-use ibrod::sweep::{
+use ibrod::studies::sweep::{
     Axis, CIRCLE_TOLERANCE, Param, Plan, State, circle_deviation, classify, contact_regions,
     michell_unstable,
 };
@@ -304,7 +304,7 @@ fn michell_boundary_at_32() {
     .unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("sweep");
-    let s = ibrod::sweep::run(
+    let s = ibrod::studies::sweep::run(
         &plan,
         &dir,
         BackendKind::Cpu,
@@ -322,7 +322,7 @@ fn michell_boundary_at_32() {
     for c in &s.cases {
         assert_eq!(c.status, "completed");
         assert!((c.time - 80.0).abs() < 1e-9);
-        assert_eq!(c.agrees(), Some(true), "{}", ibrod::sweep::describe(c));
+        assert_eq!(c.agrees(), Some(true), "{}", ibrod::studies::sweep::describe(c));
         assert!(c.length_drift.unwrap().abs() < 0.02);
     }
     assert_eq!(below.class.unwrap().state, State::Circle);
@@ -331,7 +331,7 @@ fn michell_boundary_at_32() {
     // The same verdict straight from the diagnostics.
     let column = |case: &str, name: &str| -> Vec<f64> {
         let text = std::fs::read_to_string(dir.join(case).join("diagnostics.csv")).unwrap();
-        ibrod::plot::Table::parse(&text)
+        ibrod::output::plot::Table::parse(&text)
             .unwrap()
             .column(name)
             .unwrap()
@@ -368,7 +368,7 @@ fn michell_boundary_at_32() {
         "{csv}"
     );
     let img = image::open(dir.join("montage.png")).unwrap();
-    let [tw, th] = ibrod::sweep::TILE;
+    let [tw, th] = ibrod::studies::sweep::TILE;
     assert!(
         img.width() > tw && img.height() > 2 * th,
         "{:?}",
@@ -376,7 +376,7 @@ fn michell_boundary_at_32() {
     );
 
     // Run again: both cases are reused, not recomputed, with the same result.
-    let again = ibrod::sweep::run(
+    let again = ibrod::studies::sweep::run(
         &plan,
         &dir,
         BackendKind::Cpu,

@@ -1,7 +1,7 @@
 //! ParaView files read back (through vtkio's XML reader) to what was written.
 
 use glam::{DMat3, DVec3};
-use ibrod::vtk::{PvdWriter, RodSnapshot, vorticity, write_field_vti, write_rod_vtp};
+use ibrod::output::vtk::{PvdWriter, RodSnapshot, vorticity, write_field_vti, write_rod_vtp};
 use std::f64::consts::PI;
 use std::path::Path;
 use vtkio::model::{Attribute, Attributes, DataSet, ElementType, Extent, IOBuffer, Piece, Vtk};

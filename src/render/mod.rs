@@ -20,7 +20,7 @@ pub use camera::{
 pub use mesh::{STRIPE_HALF_WIDTH, TUBE_SEGMENTS};
 pub use text::{draw_text, text_size};
 
-use crate::gpu::context::GpuContext;
+use crate::device::GpuContext;
 use crate::rod::Rod;
 use anyhow::{Context, Result, bail, ensure};
 use camera::Camera;

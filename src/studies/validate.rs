@@ -7,13 +7,13 @@
 //! completed with the same scene is reused, so an interrupted validation
 //! continues where it stopped.
 
-use crate::backend::{BackendKind, GpuOptions};
-use crate::converge;
+use crate::fluid::{BackendKind, GpuOptions};
+use crate::studies::converge;
 use crate::output::{files_by_step, read_rod_csv};
 use crate::render::{Frame, Renderer, RodView};
 use crate::scene::Scene;
-use crate::sim::Progress;
-use crate::sweep::{self, Axis, CaseResult, Final, Param, Plan, State};
+use crate::run::Progress;
+use crate::studies::sweep::{self, Axis, CaseResult, Final, Param, Plan, State};
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -103,13 +103,13 @@ pub fn machine() -> String {
         .map_or("unknown memory".into(), |kb| {
             format!("{:.0} GiB", kb / 1024.0 / 1024.0)
         });
-    let adapters = crate::gpu::context::list_adapters();
+    let adapters = crate::device::list_adapters();
     let gpu = adapters
         .first()
         .map_or("no GPU adapter".into(), |a| a.line());
     format!(
         "{}, {mem}; GPU adapter: {gpu}",
-        crate::bench::machine_description()
+        crate::studies::bench::machine_description()
     )
 }
 
@@ -125,7 +125,7 @@ struct Ctx<'a> {
     /// paper, or None for a measurement without a pass mark; text).
     verdicts: Vec<(Option<bool>, String)>,
     renderer: Option<Renderer>,
-    _render_ctx: Option<crate::gpu::GpuContext>,
+    _render_ctx: Option<crate::device::GpuContext>,
 }
 
 impl Ctx<'_> {
@@ -166,7 +166,7 @@ impl Ctx<'_> {
             &mut progress,
         )?;
         if let Some(e) = run.stop {
-            if e.is::<crate::sim::Interrupted>() {
+            if e.is::<crate::run::Interrupted>() {
                 return Err(e);
             }
             eprintln!("  {key}: {e:#}");
@@ -231,7 +231,7 @@ impl Ctx<'_> {
         let c = scene.resolved().rod[0].delta_width.expect("resolved");
         let frame = Frame::new(scene.domain.length, time)
             .with_rod(RodView::closed(x, d))
-            .with_tube_radius(crate::observers::tube_radius(c));
+            .with_tube_radius(crate::output::frames::tube_radius(c));
         let path = self.paths.images.join(file);
         match r.render_png(&frame, &path) {
             Ok(()) => format!("![{file}]({})", self.link(&path)),
@@ -262,7 +262,7 @@ pub fn run(
     std::fs::create_dir_all(&paths.images)
         .with_context(|| format!("cannot create {}", paths.images.display()))?;
     let started = Instant::now();
-    let (renderer, render_ctx) = match crate::observers::render_context() {
+    let (renderer, render_ctx) = match crate::output::frames::render_context() {
         Ok(ctx) => match Renderer::new(&ctx, 960, 480) {
             Ok(r) => (Some(r), Some(ctx)),
             Err(e) => {
@@ -641,7 +641,7 @@ fn last_diag(dir: &Path, column: &str) -> f64 {
 
 /// A diagnostics column of a run directory; empty when it cannot be read.
 fn diag_column(dir: &Path, column: &str) -> Vec<f64> {
-    crate::plot::read_column(&dir.join("diagnostics.csv"), column).unwrap_or_default()
+    crate::output::plot::read_column(&dir.join("diagnostics.csv"), column).unwrap_or_default()
 }
 
 fn fig8(cx: &mut Ctx, md: &mut String) -> Result<()> {
@@ -809,7 +809,7 @@ fn lengths(cx: &mut Ctx, md: &mut String) {
         .iter()
         .filter_map(|(n, c)| {
             c.length_drift
-                .filter(|d| d.abs() > crate::sim::MAX_LENGTH_DRIFT)
+                .filter(|d| d.abs() > crate::run::MAX_LENGTH_DRIFT)
                 .map(|d| format!("{n} ({:+.2}%)", d * 100.0))
         })
         .collect();

@@ -2,10 +2,10 @@
 //! rendered frames and fluid field snapshots. Each is built only when its
 //! `[output]` key is set, so a scene pays for nothing it does not write.
 
-use crate::gpu::GpuContext;
+use crate::device::GpuContext;
 use crate::output::RunDir;
 use crate::render::{Frame, Renderer, RodView};
-use crate::sim::{Observer, Simulation};
+use crate::run::{Observer, Simulation};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -32,7 +32,7 @@ pub fn frame_path(dir: &Path, step: u64) -> PathBuf {
 
 /// Open a device for drawing: any adapter will do, the software one too.
 pub fn render_context() -> Result<GpuContext> {
-    GpuContext::open(crate::gpu::context::requested_name(None).as_deref()).context(
+    GpuContext::open(crate::device::requested_name(None).as_deref()).context(
         "rendering frames needs a GPU adapter; a software one (lavapipe: apt-get install mesa-vulkan-drivers) \
          is enough, or set output.frames_every = 0",
     )

@@ -5,10 +5,10 @@
 //! ‖u_m − u_2m‖ / ‖u_2m − u_4m‖ are reported per component (≈ 2 for first
 //! order; the paper reports 1.86–2.22 at t = 40 s).
 
-use crate::backend::{BackendKind, GpuOptions, Precision, create};
+use crate::fluid::{BackendKind, GpuOptions, Precision, create};
 use crate::fluid::VectorField;
 use crate::scene::{Scene, steps_for};
-use crate::sim::Simulation;
+use crate::run::Simulation;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::path::Path;
@@ -443,12 +443,12 @@ pub fn report_text(r: &Report) -> String {
 
 /// The speed-against-error points: one per rung with an error estimate and
 /// backend, plus the f32-vs-f64 difference at the f32 run's wall time.
-pub fn cost_points(r: &Report) -> Vec<crate::plot::CostPoint> {
-    let mut v: Vec<crate::plot::CostPoint> = r
+pub fn cost_points(r: &Report) -> Vec<crate::output::plot::CostPoint> {
+    let mut v: Vec<crate::output::plot::CostPoint> = r
         .rows
         .iter()
         .filter_map(|row| {
-            Some(crate::plot::CostPoint {
+            Some(crate::output::plot::CostPoint {
                 series: short_backend(&row.backend),
                 label: format!("{}³", row.cells),
                 wall_s: row.wall_s,
@@ -457,7 +457,7 @@ pub fn cost_points(r: &Report) -> Vec<crate::plot::CostPoint> {
         })
         .collect();
     if let Some(p) = &r.precision {
-        v.push(crate::plot::CostPoint {
+        v.push(crate::output::plot::CostPoint {
             series: "f32 - f64 (precision)".into(),
             label: format!("{}³", p.cells),
             wall_s: p.f32_wall_s,
@@ -515,7 +515,7 @@ pub fn run(
         "Speed against error at t = {} s (error of N³: |u_N - u_2N|)",
         report.end
     );
-    match crate::plot::plot_error_vs_cost(&cost_points(&report), &title, &png) {
+    match crate::output::plot::plot_error_vs_cost(&cost_points(&report), &title, &png) {
         Ok(()) => println!("wrote {}", png.display()),
         Err(e) => eprintln!("warning: no {}: {e:#}", png.display()),
     }

@@ -2,8 +2,8 @@
 //! observers that write what the scene asks for (diagnostics, snapshots,
 //! frames, fields, checkpoints), each only when the scene asks.
 
-use crate::backend::{FluidBackend, RodCoupling, RodVelocity};
-use crate::checkpoint::{self, Checkpoint, Header};
+use crate::fluid::{FluidBackend, RodCoupling, RodVelocity};
+use crate::output::checkpoint::{self, Checkpoint, Header};
 use crate::output::{Diagnostics, RunDir};
 use crate::rod::{Loads, Rod, topology};
 use crate::scene::Scene;
@@ -306,7 +306,7 @@ pub struct RunInfo {
     pub ibrod_version: String,
     pub scene_key: String,
     pub scene: Scene,
-    pub backend_kind: crate::backend::BackendKind,
+    pub backend_kind: crate::fluid::BackendKind,
     pub backend: String,
     /// The GPU FFT the run used; a resume with `--fft auto` keeps it.
     #[serde(default)]
@@ -342,7 +342,7 @@ impl RunInfo {
     pub fn new(
         scene_key: &str,
         scene: &Scene,
-        backend_kind: crate::backend::BackendKind,
+        backend_kind: crate::fluid::BackendKind,
         backend: &dyn FluidBackend,
         end_step: u64,
     ) -> RunInfo {

@@ -2,9 +2,9 @@
 //! grid sizes, printed as a table (and JSON), next to the time of the six
 //! 3D real FFTs a step needs — the floor a step cannot go below.
 
-use crate::backend::{BackendKind, GpuOptions, create};
+use crate::fluid::{BackendKind, GpuOptions, create};
 use crate::scene::{BUILTIN, Scene};
-use crate::sim::Simulation;
+use crate::run::Simulation;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -128,7 +128,7 @@ pub fn run(
             sim.rod.loads_into(&mut loads);
         }
         let rod_loads_ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
-        let ffts = crate::fluid::spectral::time_six_ffts_ms(scene.grid(), steps.clamp(3, 20));
+        let ffts = crate::fluid::cpu::spectral::time_six_ffts_ms(scene.grid(), steps.clamp(3, 20));
         rows.push(BenchRow {
             cells: n,
             points: np,

@@ -1,7 +1,7 @@
 //! One small Rust type per WGSL kernel in `shaders/`: the pipeline, its
 //! bind group over the backend's buffers, and how it is dispatched.
 
-use super::context::GpuContext;
+use crate::device::GpuContext;
 use anyhow::Result;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -222,8 +222,8 @@ pub fn spread(
     points: usize,
 ) -> Result<Kernel> {
     let source = concat!(
-        include_str!("../../shaders/spread.wgsl"),
-        include_str!("../../shaders/delta_weights.wgsl.inc")
+        include_str!("../../../shaders/spread.wgsl"),
+        include_str!("../../../shaders/delta_weights.wgsl.inc")
     );
     let params = coupling_params(b, h, c, support, 0.0);
     per_point(
@@ -246,8 +246,8 @@ pub fn interpolate(
     points: usize,
 ) -> Result<Kernel> {
     let source = concat!(
-        include_str!("../../shaders/interpolate.wgsl"),
-        include_str!("../../shaders/delta_weights.wgsl.inc")
+        include_str!("../../../shaders/interpolate.wgsl"),
+        include_str!("../../../shaders/delta_weights.wgsl.inc")
     );
     let params = coupling_params(b, h, c, support, (h * h * h) as f32);
     per_point(
@@ -273,7 +273,7 @@ struct RhsParams {
 
 /// rhs.wgsl: r = (ρ/Δt) u − ρ (u·∇±) u + f_b, in place over f_b (57).
 pub fn rhs(ctx: &GpuContext, b: &GridBuffers, h: f64, density: f64, dt: f64) -> Result<Kernel> {
-    let pipeline = ctx.pipeline("rhs", include_str!("../../shaders/rhs.wgsl"))?;
+    let pipeline = ctx.pipeline("rhs", include_str!("../../../shaders/rhs.wgsl"))?;
     let p = RhsParams {
         n: b.n as u32,
         rho_over_dt: (density / dt) as f32,
@@ -332,8 +332,8 @@ pub fn solve(
     dt: f64,
 ) -> Result<Solve> {
     let n = b.n;
-    let pipeline = ctx.pipeline("solve", include_str!("../../shaders/solve.wgsl"))?;
-    let (g, lam) = crate::fluid::spectral::symbols(&crate::fluid::Grid::new(n, h * n as f64));
+    let pipeline = ctx.pipeline("solve", include_str!("../../../shaders/solve.wgsl"))?;
+    let (g, lam) = crate::fluid::cpu::spectral::symbols(&crate::fluid::Grid::new(n, h * n as f64));
     let g32: Vec<f32> = g.iter().map(|&v| v as f32).collect();
     let l32: Vec<f32> = lam.iter().map(|&v| v as f32).collect();
     let table = |label: &str, v: &[f32]| {
@@ -394,7 +394,7 @@ pub struct Reduce {
 }
 
 pub fn reduce(ctx: &GpuContext, b: &GridBuffers) -> Result<Reduce> {
-    let pipeline = ctx.pipeline("reduce", include_str!("../../shaders/reduce.wgsl"))?;
+    let pipeline = ctx.pipeline("reduce", include_str!("../../../shaders/reduce.wgsl"))?;
     let cells = (b.n * b.n * b.n) as u32;
     // Enough groups to fill a large GPU, few enough to read back in one go.
     let groups = cells.div_ceil(256).clamp(1, 1024);

@@ -1,10 +1,13 @@
 //! The f64 CPU backend: spread (53), advect and solve (57)-(58),
 //! interpolate (59)-(60). The oracle for every GPU kernel.
 
-use super::coupling::{interpolate, spread};
-use super::spectral::{SpectralSolver, build_rhs};
-use super::{FluidParams, VectorField};
-use crate::backend::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
+pub mod coupling;
+pub mod spectral;
+
+use coupling::{interpolate, spread};
+use spectral::{SpectralSolver, build_rhs};
+use crate::fluid::{FluidParams, VectorField};
+use crate::fluid::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
 use rayon::prelude::*;
 
 pub struct CpuFluid {
@@ -105,8 +108,8 @@ impl FluidBackend for CpuFluid {
         self.set_velocity(v.clone())
     }
 
-    fn precision(&self) -> crate::backend::Precision {
-        crate::backend::Precision::F64
+    fn precision(&self) -> crate::fluid::Precision {
+        crate::fluid::Precision::F64
     }
 
     fn bytes_per_step(&self) -> u64 {

@@ -3,6 +3,11 @@
 //! Every writer flushes what it has written before returning, so a run that
 //! stops (blow-up, Ctrl-C, crash) leaves every row and snapshot it reported.
 
+pub mod checkpoint;
+pub mod frames;
+pub mod plot;
+pub mod vtk;
+
 use crate::rod::Rod;
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -55,9 +60,9 @@ pub struct RunDir {
     pub path: PathBuf,
     diagnostics: BufWriter<File>,
     /// rod.pvd: the ParaView series of rod/<step>.vtp.
-    rod_series: crate::vtk::PvdWriter,
+    rod_series: crate::output::vtk::PvdWriter,
     /// fields.pvd, opened with the first field snapshot.
-    field_series: Option<crate::vtk::PvdWriter>,
+    field_series: Option<crate::output::vtk::PvdWriter>,
     /// Δt, to put times on the ParaView series.
     dt: f64,
 }
@@ -91,7 +96,7 @@ impl RunDir {
         let mut diagnostics = BufWriter::new(file);
         writeln!(diagnostics, "{DIAGNOSTICS_HEADER}")?;
         diagnostics.flush()?;
-        let rod_series = crate::vtk::PvdWriter::new(path.join("rod.pvd"))?;
+        let rod_series = crate::output::vtk::PvdWriter::new(path.join("rod.pvd"))?;
         Ok(RunDir {
             path: path.to_path_buf(),
             diagnostics,
@@ -131,10 +136,10 @@ impl RunDir {
         fs::create_dir_all(path.join("rod"))?;
         let file = fs::OpenOptions::new().append(true).open(&csv)?;
         let t = step as f64 * dt;
-        let rod_series = crate::vtk::PvdWriter::open_existing(path.join("rod.pvd"), t)?;
+        let rod_series = crate::output::vtk::PvdWriter::open_existing(path.join("rod.pvd"), t)?;
         let fields = path.join("fields.pvd");
         let field_series = if fields.exists() {
-            Some(crate::vtk::PvdWriter::open_existing(fields, t)?)
+            Some(crate::output::vtk::PvdWriter::open_existing(fields, t)?)
         } else {
             None
         };
@@ -190,12 +195,12 @@ impl RunDir {
         &mut self,
         step: u64,
         rod: &Rod,
-        velocity: Option<&crate::backend::RodVelocity>,
+        velocity: Option<&crate::fluid::RodVelocity>,
     ) -> Result<()> {
         let path = self.rod_snapshot_path(step);
         write_rod_csv(&path, rod).with_context(|| format!("cannot write {}", path.display()))?;
         let v = velocity.filter(|v| v.u.len() == rod.x.len());
-        let snap = crate::vtk::RodSnapshot {
+        let snap = crate::output::vtk::RodSnapshot {
             x: &rod.x,
             triad: &rod.triad,
             u: v.map(|v| v.u.as_slice()),
@@ -205,7 +210,7 @@ impl RunDir {
         };
         let name = format!("{step:08}.vtp");
         let vtp = self.path.join("rod").join(&name);
-        crate::vtk::write_rod_vtp(&vtp, &snap)
+        crate::output::vtk::write_rod_vtp(&vtp, &snap)
             .with_context(|| format!("cannot write {}", vtp.display()))?;
         self.rod_series
             .add(step as f64 * self.dt, &format!("rod/{name}"))
@@ -221,11 +226,11 @@ impl RunDir {
     ) -> Result<()> {
         let dir = self.path.join("fields");
         fs::create_dir_all(&dir)?;
-        let omega = crate::vtk::vorticity(grid.n, grid.length, &u.c);
+        let omega = crate::output::vtk::vorticity(grid.n, grid.length, &u.c);
         let name = format!("{step:08}.vti");
-        crate::vtk::write_field_vti(&dir.join(&name), grid.n, grid.length, &u.c, &omega)?;
+        crate::output::vtk::write_field_vti(&dir.join(&name), grid.n, grid.length, &u.c, &omega)?;
         if self.field_series.is_none() {
-            self.field_series = Some(crate::vtk::PvdWriter::new(self.path.join("fields.pvd"))?);
+            self.field_series = Some(crate::output::vtk::PvdWriter::new(self.path.join("fields.pvd"))?);
         }
         self.field_series
             .as_mut()

@@ -3,10 +3,10 @@
 //!
 //!   clear f_b ▸ spread ▸ rhs ▸ FFT ▸ solve ▸ iFFT ▸ interpolate ▸ copy U,W
 
-use super::context::GpuContext;
+use crate::device::GpuContext;
 use super::fft::{FftBuffers, GpuFft, Stamps};
 use super::kernels::{self, GpuPoint, GridBuffers, Kernel, RodHeader};
-use crate::backend::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
+use crate::fluid::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
 use crate::fluid::delta::DeltaKernel;
 use crate::fluid::{FluidParams, VectorField};
 use anyhow::{Context, Result, bail, ensure};
@@ -554,8 +554,8 @@ impl FluidBackend for GpuFluid {
         self.set_velocity(v)
     }
 
-    fn precision(&self) -> crate::backend::Precision {
-        crate::backend::Precision::F32
+    fn precision(&self) -> crate::fluid::Precision {
+        crate::fluid::Precision::F32
     }
 
     fn bytes_per_step(&self) -> u64 {

@@ -8,7 +8,7 @@
 //! and my, mz in 0..N. Modes with mx > N/2 are the complex conjugates of
 //! the stored (N - mx, -my, -mz) and are never formed.
 
-use super::{FluidParams, Grid, VectorField};
+use crate::fluid::{FluidParams, Grid, VectorField};
 use rayon::prelude::*;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex64;

@@ -10,7 +10,7 @@
 //! `super::fft`. Twiddles are one f32 table e^{-2πi m/N}, m in 0..N,
 //! computed in f64 on the host. No atomics: results are deterministic.
 
-use super::context::GpuContext;
+use crate::device::GpuContext;
 use super::fft::{FftBuffers, GpuFft, Stamps};
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
@@ -89,8 +89,8 @@ pub struct FftRealX;
 
 impl FftRealX {
     pub const SOURCE: &'static str = concat!(
-        include_str!("../../shaders/fft_real_x.wgsl"),
-        include_str!("../../shaders/fft_stages.wgsl.inc")
+        include_str!("../../../shaders/fft_real_x.wgsl"),
+        include_str!("../../../shaders/fft_stages.wgsl.inc")
     );
 
     fn params(n: u32, inverse: bool) -> Params {
@@ -114,8 +114,8 @@ pub struct FftLines;
 
 impl FftLines {
     pub const SOURCE: &'static str = concat!(
-        include_str!("../../shaders/fft_lines.wgsl"),
-        include_str!("../../shaders/fft_stages.wgsl.inc")
+        include_str!("../../../shaders/fft_lines.wgsl"),
+        include_str!("../../../shaders/fft_stages.wgsl.inc")
     );
 
     /// `axis` 1 (y) or 2 (z). Lines are numbered l = m_x + (N/2+1) m_other,

@@ -1,9 +1,9 @@
 //! After a run: re-render frames from its rod snapshots (`ibrod render`)
 //! and encode frames into a movie (`ibrod movie`).
 
-use crate::observers::{frame_path, render_context, tube_radius};
+use crate::output::frames::{frame_path, render_context, tube_radius};
 use crate::render::{Frame, Renderer, RodView};
-use crate::sim::RunInfo;
+use crate::run::RunInfo;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -5,12 +5,12 @@
 //! criterion; the sweep writes a summary table and a montage of the final
 //! shapes (rows and columns are the swept parameters).
 
-use crate::backend::{BackendKind, GpuOptions, create};
+use crate::fluid::{BackendKind, GpuOptions, create};
 use crate::output::{RunDir, files_by_step, read_rod_csv};
 use crate::render::{Frame, Renderer, RodView, draw_text, text_size};
 use crate::rod::topology;
 use crate::scene::Scene;
-use crate::sim::{Progress, RunInfo, Simulation};
+use crate::run::{Progress, RunInfo, Simulation};
 use anyhow::{Context, Result, bail, ensure};
 use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
@@ -526,7 +526,7 @@ pub fn run(
             );
         }
         if let Some(e) = run.stop {
-            if e.is::<crate::sim::Interrupted>() {
+            if e.is::<crate::run::Interrupted>() {
                 interrupted = Some(e);
             } else {
                 eprintln!("{label}: {e:#}");
@@ -647,8 +647,8 @@ fn reuse(case_dir: &Path, scene: &Scene, kind: BackendKind) -> Option<(CaseResul
 fn writhe_at_half(case_dir: &Path, end: f64) -> Option<f64> {
     let csv = case_dir.join("diagnostics.csv");
     let (Ok(t), Ok(w)) = (
-        crate::plot::read_column(&csv, "time"),
-        crate::plot::read_column(&csv, "writhe"),
+        crate::output::plot::read_column(&csv, "time"),
+        crate::output::plot::read_column(&csv, "writhe"),
     ) else {
         return None;
     };
@@ -738,8 +738,8 @@ pub fn run_or_reuse(
     let mut rundir = RunDir::create(case_dir, true, scene.time.dt)?;
     let mut sim = Simulation::new(scene, fluid);
     sim.scene_key = key.into();
-    let mut observers = crate::observers::for_scene(&sim)?;
-    let result = crate::sim::run(
+    let mut observers = crate::output::frames::for_scene(&sim)?;
+    let result = crate::run::run(
         &mut sim,
         &mut rundir,
         &mut info,
@@ -750,7 +750,7 @@ pub fn run_or_reuse(
     );
     drop(rundir);
     let png = case_dir.join("diagnostics.png");
-    if let Err(e) = crate::plot::plot_diagnostics(&case_dir.join("diagnostics.csv"), &png) {
+    if let Err(e) = crate::output::plot::plot_diagnostics(&case_dir.join("diagnostics.csv"), &png) {
         eprintln!("warning: could not draw {}: {e:#}", png.display());
     }
     let finite = sim.rod.x.iter().all(|p| p.is_finite());
@@ -900,7 +900,7 @@ pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Resu
     if path.exists() {
         std::fs::remove_file(path).with_context(|| format!("cannot replace {}", path.display()))?;
     }
-    let ctx = crate::observers::render_context()?;
+    let ctx = crate::output::frames::render_context()?;
     let mut renderer = Renderer::new(&ctx, TILE[0], TILE[1])?;
     let row_label =
         |l: &String| format!("{} = {l}", s.rows.as_ref().map_or("", |r| r.param.symbol()));
@@ -956,7 +956,7 @@ pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Resu
         if let Some((x, d)) = fin {
             let frame = Frame::new(base.domain.length, case.time)
                 .with_rod(RodView::closed(x, d))
-                .with_tube_radius(crate::observers::tube_radius(c));
+                .with_tube_radius(crate::output::frames::tube_radius(c));
             let tile = renderer.render(&frame)?;
             image::imageops::overlay(&mut img, &tile, i64::from(x0), i64::from(y0));
         }

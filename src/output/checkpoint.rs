@@ -11,7 +11,7 @@
 //! leaves a half-written checkpoint under the real name; the CRC catches
 //! truncation and corruption anyway, and then the previous one is used.
 
-use crate::backend::Precision;
+use crate::fluid::Precision;
 use crate::fluid::{Grid, VectorField};
 use crate::scene::Scene;
 use anyhow::{Context, Result, bail, ensure};

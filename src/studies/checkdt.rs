@@ -4,9 +4,9 @@
 //! trial is unstable when it stops (non-finite state, CFL > 1) or when the
 //! total energy, which the viscous system can only dissipate, grows.
 
-use crate::backend::{BackendKind, GpuOptions, create};
+use crate::fluid::{BackendKind, GpuOptions, create};
 use crate::scene::Scene;
-use crate::sim::Simulation;
+use crate::run::Simulation;
 use anyhow::{Result, ensure};
 use serde::Serialize;
 use std::time::Instant;
@@ -83,7 +83,7 @@ pub fn trial(
         let e = d.elastic_energy + d.kinetic_energy;
         out.max_cfl = out.max_cfl.max(d.cfl);
         out.length_drift = (d.length - d0.length) / d0.length;
-        if let Some(what) = crate::sim::non_finite(&d) {
+        if let Some(what) = crate::run::non_finite(&d) {
             out.stable = false;
             out.reason = what;
             break;

@@ -2,11 +2,8 @@
 //! the FFT solve and interpolation, behind the same `FluidBackend` trait as
 //! the CPU oracle. Fields are f32 on the device, in the CPU's layout.
 
-pub mod context;
 pub mod fft;
 pub mod fluid;
 pub mod kernels;
 pub mod stockham;
 pub mod vkfft;
-
-pub use context::{AdapterSummary, GpuContext};

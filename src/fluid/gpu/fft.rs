@@ -6,7 +6,7 @@
 //! - half spectra: (N/2 + 1) N² complex f32 (`vec2<f32>`), m_x fastest,
 //!   `m_x + (N/2 + 1) (m_y + N m_z)`, m_x in 0..=N/2.
 
-use super::context::GpuContext;
+use crate::device::GpuContext;
 
 /// The project's own implementation (`--fft stockham`), in `super::stockham`.
 pub use super::stockham::StockhamFft;

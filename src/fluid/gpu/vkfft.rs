@@ -40,7 +40,7 @@
 //! current device allows. `VkFft::new` checks every pass against the device
 //! limits and fails with a message naming the limit.
 
-use super::context::GpuContext;
+use crate::device::GpuContext;
 use super::fft::{FftBuffers, GpuFft, Stamps};
 use super::kernels::{STORAGE, fold};
 use anyhow::{Context, Result, anyhow, bail, ensure};
@@ -54,7 +54,7 @@ use vkfft_rs::{
     Backend, DeviceProfile, Direction, FftConfig, GpuVendor, ScalarType, TransformIr, TransformKind,
 };
 
-const PACK_WGSL: &str = include_str!("../../shaders/vkfft_pack.wgsl");
+const PACK_WGSL: &str = include_str!("../../../shaders/vkfft_pack.wgsl");
 /// Workgroup size of vkfft_pack.wgsl.
 const PACK_WG: u32 = 256;
 

@@ -16,9 +16,9 @@
 //! touch the grid, and node indices are taken mod N (a support wider than
 //! the box simply aliases, consistently in both directions).
 
-use super::delta::{DeltaKernel, MAX_SUPPORT};
-use super::{Grid, VectorField};
-use crate::backend::{RodCoupling, RodVelocity};
+use crate::fluid::delta::{DeltaKernel, MAX_SUPPORT};
+use crate::fluid::{Grid, VectorField};
+use crate::fluid::{RodCoupling, RodVelocity};
 use glam::DVec3;
 use rayon::prelude::*;
 

@@ -1,0 +1,70 @@
+//! Backend selection: which fluid backend a run gets. The only module that
+//! knows both backends, so neither depends on the other (nor on this).
+
+use crate::fluid::FluidBackend;
+
+/// Which backend a run asks for.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendKind {
+    /// A hardware GPU when there is one, else the CPU backend.
+    Auto,
+    /// The f64 CPU backend (rustfft + rayon).
+    Cpu,
+    /// The wgpu backend (also on a software adapter such as lavapipe).
+    Gpu,
+}
+
+/// GPU choices that come from the command line.
+#[derive(Clone, Debug)]
+pub struct GpuOptions {
+    /// Substring of the adapter name (`--adapter`, else `IBROD_ADAPTER`).
+    pub adapter: Option<String>,
+    pub fft: crate::fluid::gpu::fluid::FftKind,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        GpuOptions {
+            adapter: None,
+            fft: crate::fluid::gpu::fluid::FftKind::Auto,
+        }
+    }
+}
+
+/// Build the backend a validated scene runs on. `auto` takes a hardware GPU
+/// when there is one and the CPU otherwise; `gpu` also accepts a software
+/// adapter (lavapipe), which is how the tests run the GPU code without one.
+pub fn create(
+    kind: BackendKind,
+    scene: &crate::scene::Scene,
+    gpu: &GpuOptions,
+) -> anyhow::Result<Box<dyn FluidBackend>> {
+    let params = crate::fluid::FluidParams {
+        grid: scene.grid(),
+        density: scene.fluid.density,
+        viscosity: scene.fluid.viscosity,
+        dt: scene.time.dt,
+    };
+    let name = crate::device::requested_name(gpu.adapter.as_deref());
+    let open_gpu = || -> anyhow::Result<Box<dyn FluidBackend>> {
+        let ctx = crate::device::GpuContext::open(name.as_deref())?;
+        Ok(Box::new(crate::fluid::gpu::fluid::GpuFluid::new(
+            ctx, params, gpu.fft,
+        )?))
+    };
+    match kind {
+        BackendKind::Cpu => Ok(Box::new(crate::fluid::CpuFluid::new(params))),
+        BackendKind::Gpu => open_gpu(),
+        BackendKind::Auto => {
+            // An explicitly named adapter means the user wants the GPU.
+            if name.is_some() || crate::device::hardware_available() {
+                open_gpu()
+            } else {
+                Ok(Box::new(crate::fluid::CpuFluid::new(params)))
+            }
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! A run: the simulation state and its step, and the loop that drives it.
+
+pub mod simulation;
+
+pub use simulation::*;

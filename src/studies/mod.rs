@@ -1,0 +1,9 @@
+//! Commands built on runs: benchmarks, convergence, time-step search,
+//! parameter sweeps, the validation report, and movies.
+
+pub mod bench;
+pub mod checkdt;
+pub mod converge;
+pub mod movie;
+pub mod sweep;
+pub mod validate;
