@@ -2,11 +2,11 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::fluid::gpu::fluid::FftKind;
-use ibrod::output::{RunDir, slug};
+use ibrod::fluid::{BackendKind, GpuOptions};
+use ibrod::output::slug;
+use ibrod::run::{Ending, Interrupted, Progress, Session};
 use ibrod::scene::{BUILTIN, Scene, steps_for};
-use ibrod::run::{Progress, RunInfo, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -113,6 +113,13 @@ enum Command {
         /// Also write the results as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Also write the results as Markdown (machine line, command, tables).
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+        /// Replace the section between `<!-- bench:NAME -->` and `<!-- /bench:NAME -->`
+        /// of the --markdown file (e.g. README.md) instead of writing the whole file.
+        #[arg(long, requires = "markdown")]
+        section: Option<String>,
     },
     /// The paper's convergence study (Tables 3 and 4): run a ladder of grids, compare velocities in L².
     Converge {
@@ -244,8 +251,14 @@ fn main() -> ExitCode {
             azimuth,
             elevation,
             out,
-        } => ibrod::studies::movie::rerender(&dir, out.as_deref(), size, glyphs, (azimuth, elevation))
-            .map(|n| println!("ibrod: rendered {n} frames")),
+        } => ibrod::studies::movie::rerender(
+            &dir,
+            out.as_deref(),
+            size,
+            glyphs,
+            (azimuth, elevation),
+        )
+        .map(|n| println!("ibrod: rendered {n} frames")),
         Command::Movie { dir, fps, out } => {
             let output = out.unwrap_or_else(|| dir.join("movie.mp4"));
             let ffmpeg = std::env::var("IBROD_FFMPEG").unwrap_or_else(|_| "ffmpeg".into());
@@ -267,13 +280,19 @@ fn main() -> ExitCode {
             points,
             steps,
             json,
+            markdown,
+            section,
         } => ibrod::studies::bench::run(
             backend,
             &gpu.options(),
             &cells,
             &points,
             steps,
-            json.as_deref(),
+            &ibrod::studies::bench::BenchOutputs {
+                json: json.as_deref(),
+                markdown: markdown.as_deref(),
+                section: section.as_deref(),
+            },
         ),
         Command::Converge {
             rungs,
@@ -342,11 +361,20 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // Ctrl-C is not an error: the run can go on (exit code 130, as shells expect).
+        Err(e) if interrupted(&e) => {
+            eprintln!("ibrod: {e:#}");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
     }
+}
+
+fn interrupted(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<Interrupted>().is_some()
 }
 
 /// ./runs/<name>-<start time>: a default output path that never collides
@@ -395,10 +423,7 @@ fn info() {
     );
     let adapters = ibrod::device::list_adapters();
     if adapters.is_empty() {
-        println!(
-            "  gpu   unavailable: {}",
-            ibrod::device::NO_ADAPTER_HELP
-        );
+        println!("  gpu   unavailable: {}", ibrod::device::NO_ADAPTER_HELP);
         return;
     }
     println!(
@@ -444,72 +469,34 @@ fn run(
     for w in scene.warnings() {
         eprintln!("warning: {w}");
     }
-    let fluid = ibrod::fluid::create(backend, &scene, gpu)?;
-    let backend_name = fluid.describe();
-    let mut dir = RunDir::create(&out, force, scene.time.dt)?;
-    let mut sim = Simulation::new(&scene, fluid);
-    sim.scene_key = key.clone();
-    let mut info = RunInfo::new(&key, &sim.scene, backend, sim.backend.as_ref(), steps);
+    let mut session = Session::create(&key, &scene, backend, gpu, steps, &out, force)?;
     println!(
-        "ibrod: scene '{key}' ({}), {steps} steps on {backend_name}",
-        scene.name
+        "ibrod: scene '{key}' ({}), {steps} steps on {}",
+        scene.name,
+        session.sim.backend.describe()
     );
     println!("ibrod: writing to {}", out.display());
-    drive(&mut sim, &mut dir, &mut info, steps)
+    drive(&mut session, steps)
 }
 
 /// Continue a stopped run from its newest intact checkpoint, appending to
 /// the same outputs.
 fn resume(run_dir: &std::path::Path, backend: Option<BackendKind>, gpu: &GpuOptions) -> Result<()> {
-    let json = run_dir.join("run.json");
-    let text = std::fs::read_to_string(&json).map_err(|e| {
-        anyhow::anyhow!(
-            "{} is not a run directory (cannot read run.json: {e})",
-            run_dir.display()
-        )
-    })?;
-    let mut info: RunInfo = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: not a run.json of this ibrod: {e}", json.display()))?;
-    let (ck, notes) = ibrod::output::checkpoint::read_newest(run_dir)?;
-    for n in notes {
+    let mut session = Session::resume(run_dir, backend, gpu)?;
+    for n in &session.notes {
         eprintln!("warning: {n}");
     }
-    let kind = backend.unwrap_or(info.backend_kind);
-    // Keep the FFT the run started with unless told otherwise: another FFT
-    // rounds differently and the continuation would not be bitwise the same.
-    let mut gpu = gpu.clone();
-    if gpu.fft == FftKind::Auto {
-        match info.fft.as_deref() {
-            Some("stockham") => gpu.fft = FftKind::Stockham,
-            Some("vkfft") => gpu.fft = FftKind::Vkfft,
-            _ => {}
-        }
-    }
-    let fluid = ibrod::fluid::create(kind, &ck.header.scene, &gpu)?;
-    let precision = fluid.precision();
-    if precision != ck.header.precision {
-        eprintln!(
-            "warning: the checkpoint holds {:?} fields and the {} backend {:?}; the continuation is not bitwise \
-             identical to an uninterrupted run",
-            ck.header.precision,
-            fluid.describe(),
-            precision
-        );
-    }
-    let step = ck.header.step;
-    let mut sim = Simulation::from_checkpoint(ck, fluid)?;
-    let mut dir = RunDir::resume(run_dir, step, sim.scene.time.dt)?;
-    info.backend = sim.backend.describe();
-    info.resumed_at.push(step);
+    let info = &session.info;
     println!(
-        "ibrod: resuming '{}' at step {step} (t = {} s) to step {} on {}",
+        "ibrod: resuming '{}' at step {} (t = {} s) to step {} on {}",
         info.scene_key,
-        sim.time(),
+        session.sim.step,
+        session.sim.time(),
         info.end_step,
         info.backend
     );
     let end = info.end_step;
-    drive(&mut sim, &mut dir, &mut info, end)
+    drive(&mut session, end)
 }
 
 /// Set by Ctrl-C; the time loop checkpoints and stops when it sees it.
@@ -526,9 +513,9 @@ fn catch_ctrlc() {
 }
 
 /// The time loop with a progress bar (or log lines) and Ctrl-C handling.
-fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u64) -> Result<()> {
+fn drive(session: &mut Session, end_step: u64) -> Result<()> {
     catch_ctrlc();
-    let first = sim.step;
+    let first = session.sim.step;
     let interactive = std::io::stderr().is_terminal();
     let bar = interactive.then(|| {
         let b = ProgressBar::new(end_step);
@@ -557,33 +544,41 @@ fn drive(sim: &mut Simulation, dir: &mut RunDir, info: &mut RunInfo, end_step: u
             );
         }
     };
-    let mut observers = ibrod::output::frames::for_scene(sim)?;
-    let result = ibrod::run::run(sim, dir, info, end_step, &mut observers, &STOP, &mut report);
+    let outcome = session.run(end_step, &STOP, &mut report);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    // The plot is drawn whatever happened: a stopped run needs it most.
-    let png = dir.path.join("diagnostics.png");
-    if let Err(e) = ibrod::output::plot::plot_diagnostics(&dir.path.join("diagnostics.csv"), &png) {
-        eprintln!("warning: could not draw {}: {e:#}", png.display());
-    }
+    let info = &session.info;
+    let dir = session
+        .dir
+        .as_ref()
+        .map(|d| d.path.display().to_string())
+        .unwrap_or_default();
     let drift = info.length_drift.unwrap_or(0.0) * 100.0;
     println!(
         "ibrod: at step {} (t = {:.4} s) after {:.1} s ({:.1} steps/s); rod length changed by {drift:+.3}%",
         info.steps_done, info.time_reached, info.wall_seconds, info.steps_per_second
     );
-    println!("ibrod: outputs in {}", dir.path.display());
-    if let Err(e) = &result {
-        if e.is::<ibrod::run::Interrupted>() {
-            eprintln!("ibrod: {e:#}");
-            std::process::exit(130);
+    println!("ibrod: outputs in {dir}");
+    for u in &outcome.unwritten {
+        eprintln!("ibrod: could not write {u}");
+    }
+    match &outcome.ending {
+        Ending::Completed | Ending::Interrupted(_) => {}
+        Ending::Stopped(_) | Ending::Failed(_) if outcome.unwritten.is_empty() => {
+            eprintln!("ibrod: every output up to the stop was written to {dir}");
         }
-        eprintln!(
-            "ibrod: every output up to the stop was written to {}",
-            dir.path.display()
+        Ending::Stopped(_) | Ending::Failed(_) => {
+            eprintln!("ibrod: every other output up to the stop was written to {dir}")
+        }
+    }
+    if outcome.is_completed() && !outcome.unwritten.is_empty() {
+        anyhow::bail!(
+            "the run completed but {} output(s) could not be written (listed above)",
+            outcome.unwritten.len()
         );
     }
-    result
+    outcome.into_result()
 }
 
 fn sweep(
@@ -636,13 +631,12 @@ fn sweep(
                 )
             }
         }
-        Err(e) if e.is::<ibrod::run::Interrupted>() => {
-            eprintln!("ibrod: {e:#}");
+        Err(e) if interrupted(&e) => {
             eprintln!(
                 "ibrod: run the same command again to continue the sweep in {}",
                 dir.display()
             );
-            std::process::exit(130);
+            Err(e)
         }
         Err(e) => Err(e),
     }
@@ -705,13 +699,12 @@ fn validate(
             println!("ibrod: wrote {}", paths.report.display());
             Ok(())
         }
-        Err(e) if e.is::<ibrod::run::Interrupted>() => {
-            eprintln!("ibrod: {e:#}");
+        Err(e) if interrupted(&e) => {
             eprintln!(
                 "ibrod: run the same command again to continue; completed runs in {} are reused",
                 paths.work.display()
             );
-            std::process::exit(130);
+            Err(e)
         }
         Err(e) => Err(e),
     }

@@ -1,8 +1,8 @@
 //! `ibrod check-dt`: trial runs find a bracket of stable and unstable Δt.
 
 use ibrod::fluid::{BackendKind, GpuOptions};
-use ibrod::studies::checkdt::{search, trial, verdict};
 use ibrod::scene::Scene;
+use ibrod::studies::checkdt::{search, trial, verdict};
 
 /// The quick ring on a 16³ grid with 50 points: cheap trials.
 fn small() -> Scene {

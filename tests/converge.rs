@@ -1,9 +1,9 @@
 //! The convergence study (`ibrod converge`): the L²-on-common-nodes
 //! comparison on analytic fields, and a reduced 16³/32³/64³ ladder on the CPU.
 
+use ibrod::fluid::VectorField;
 use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::studies::converge::{REDUCED_DELTA_WIDTH, l2_common, run_ladder, rung_scene};
-use ibrod::fluid::VectorField;
 use std::f64::consts::PI;
 
 const L: f64 = 10.0;

@@ -8,11 +8,11 @@
 #![allow(clippy::needless_range_loop)]
 
 use glam::DVec3;
-use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 use ibrod::fluid::cpu::coupling::{interpolate, spread};
-use ibrod::fluid::delta::{DeltaKernel, phi};
 use ibrod::fluid::cpu::spectral::{Fft3, SpectralSolver, advection, build_rhs, symbols};
+use ibrod::fluid::delta::{DeltaKernel, phi};
 use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
+use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
 

@@ -4,11 +4,11 @@
 //! is part of the product, and skipping would hide that it never ran.
 
 use glam::DVec3;
-use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
-use ibrod::fluid::cpu::{coupling, spectral};
-use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
 use ibrod::device::GpuContext;
+use ibrod::fluid::cpu::{coupling, spectral};
 use ibrod::fluid::gpu::fluid::{FftKind, GpuFluid};
+use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
+use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 
 fn context() -> GpuContext {
     // SAFETY of the environment: Mesa's WSI only warns without it.

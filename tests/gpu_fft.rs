@@ -2,8 +2,8 @@
 //! f64), on whatever adapter is present: lavapipe in CI. A missing adapter
 //! fails these tests; they never skip.
 
-use ibrod::fluid::cpu::spectral::Fft3;
 use ibrod::device::GpuContext;
+use ibrod::fluid::cpu::spectral::Fft3;
 use ibrod::fluid::gpu::fft::{FftBuffers, GpuFft, Stamps};
 use ibrod::fluid::gpu::stockham::StockhamFft;
 use rustfft::num_complex::Complex64;

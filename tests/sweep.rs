@@ -322,7 +322,12 @@ fn michell_boundary_at_32() {
     for c in &s.cases {
         assert_eq!(c.status, "completed");
         assert!((c.time - 80.0).abs() < 1e-9);
-        assert_eq!(c.agrees(), Some(true), "{}", ibrod::studies::sweep::describe(c));
+        assert_eq!(
+            c.agrees(),
+            Some(true),
+            "{}",
+            ibrod::studies::sweep::describe(c)
+        );
         assert!(c.length_drift.unwrap().abs() < 0.02);
     }
     assert_eq!(below.class.unwrap().state, State::Circle);

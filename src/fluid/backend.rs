@@ -57,6 +57,11 @@ pub trait FluidBackend {
         anyhow::bail!("this backend has no per-phase timers")
     }
 
+    /// The GPU adapter in use (name, backend, driver), if any.
+    fn adapter(&self) -> Option<String> {
+        None
+    }
+
     /// The GPU FFT in use, if any ("stockham", "vkfft").
     fn fft(&self) -> Option<&'static str> {
         None
@@ -77,7 +82,7 @@ pub trait FluidBackend {
     fn precision(&self) -> Precision;
 
     /// Bytes of grid memory one step must read and write, each field once per
-    /// pass (DESIGN.md §4): the floor that bandwidth sets on a step.
+    /// pass (docs/numerics.md §14): the floor that bandwidth sets on a step.
     fn bytes_per_step(&self) -> u64;
 }
 

@@ -206,16 +206,14 @@ pub fn write(run: &Path, ck: &Checkpoint) -> Result<PathBuf> {
     let d = dir(run);
     std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
     let path = path_for(run, ck.header.step);
-    let tmp = path.with_extension("ckpt.tmp");
-    {
+    let bytes = ck.encode()?;
+    crate::output::write_atomically(&path, |f| {
         use std::io::Write;
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(&ck.encode()?)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, &path)
-        .with_context(|| format!("cannot rename {} into place", tmp.display()))?;
+        f.write_all(&bytes)?;
+        f.flush()?;
+        f.get_ref().sync_all()?;
+        Ok(())
+    })?;
     for (_, old) in list(run).into_iter().skip(KEEP) {
         let _ = std::fs::remove_file(old);
     }
@@ -247,4 +245,42 @@ pub fn read_newest(run: &Path) -> Result<(Checkpoint, Vec<String>)> {
         dir(run).display(),
         notes.join("\n  ")
     )
+}
+
+/// Checkpoints every `checkpoint_every` steps (the newest [`KEEP`] kept),
+/// and always when the run is interrupted, so Ctrl-C can be resumed.
+pub struct Checkpoints {
+    run: PathBuf,
+    schedule: crate::run::Schedule,
+}
+
+impl Checkpoints {
+    pub fn new(dir: &crate::output::RunDir, every: u64) -> Checkpoints {
+        Checkpoints {
+            run: dir.path.clone(),
+            schedule: crate::run::Schedule {
+                every,
+                on_interrupt: true,
+                ..crate::run::Schedule::NEVER
+            },
+        }
+    }
+}
+
+impl crate::run::Writer for Checkpoints {
+    fn name(&self) -> String {
+        format!("checkpoints in {}", dir(&self.run).display())
+    }
+
+    fn schedule(&self) -> crate::run::Schedule {
+        self.schedule
+    }
+
+    fn write(&mut self, run: &crate::run::Run<'_>) -> Result<()> {
+        let path = write(&self.run, &run.sim.checkpoint()?)?;
+        if run.moment == crate::run::Moment::Stop(crate::run::StopKind::Interrupt) {
+            eprintln!("ibrod: wrote {}", path.display());
+        }
+        Ok(())
+    }
 }

@@ -1,24 +1,12 @@
-//! Observers the scene asks for beyond diagnostics and rod snapshots:
-//! rendered frames and fluid field snapshots. Each is built only when its
-//! `[output]` key is set, so a scene pays for nothing it does not write.
+//! PNG frames during a run: two views, the rod as a striped tube, the
+//! tracers with their trails, the simulated time. Built only when the scene
+//! sets `output.frames_every`, so other scenes never open a GPU device.
 
 use crate::device::GpuContext;
-use crate::output::RunDir;
 use crate::render::{Frame, Renderer, RodView};
-use crate::run::{Observer, Simulation};
+use crate::run::{Run, Schedule, Writer};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
-
-/// The observers `sim.scene.output` enables.
-pub fn for_scene(sim: &Simulation) -> Result<Vec<Box<dyn Observer>>> {
-    let out = sim.scene.output;
-    let mut v: Vec<Box<dyn Observer>> = Vec::new();
-    if out.frames_every > 0 {
-        let [w, h] = out.frame_size;
-        v.push(Box::new(Frames::new(w, h, out.frames_every, false)?));
-    }
-    Ok(v)
-}
 
 /// The tube radius drawn for a rod of δ width c: the rod's effective radius
 /// is of the order of c (the paper's rod "is" the fluid inside the δ support).
@@ -44,35 +32,48 @@ pub struct Frames {
     renderer: Renderer,
     // The renderer draws on this device; it must outlive the renderer.
     _ctx: GpuContext,
+    dir: PathBuf,
     every: u64,
     glyphs: bool,
 }
 
 impl Frames {
-    pub fn new(width: u32, height: u32, every: u64, glyphs: bool) -> Result<Frames> {
+    /// Frames of `size` into `dir` every `every` steps (and at step 0).
+    pub fn new(dir: PathBuf, size: [u32; 2], every: u64, glyphs: bool) -> Result<Frames> {
         let ctx = render_context()?;
-        let renderer = Renderer::new(&ctx, width, height)?;
+        let renderer = Renderer::new(&ctx, size[0], size[1])?;
         Ok(Frames {
             renderer,
             _ctx: ctx,
+            dir,
             every,
             glyphs,
         })
     }
 }
 
-impl Observer for Frames {
-    fn observe(&mut self, sim: &Simulation, dir: &RunDir) -> Result<()> {
-        if sim.step % self.every != 0 {
-            return Ok(());
+impl Writer for Frames {
+    fn name(&self) -> String {
+        format!("frames in {}", self.dir.display())
+    }
+
+    fn schedule(&self) -> Schedule {
+        Schedule {
+            every: self.every,
+            at_start: true,
+            ..Schedule::NEVER
         }
+    }
+
+    fn write(&mut self, run: &Run<'_>) -> Result<()> {
+        let sim = run.sim;
         let frame = Frame::new(sim.scene.domain.length, sim.time())
             .with_rod(RodView::closed(&sim.rod.x, &sim.rod.triad))
             .with_tracers(&sim.tracers, &sim.trails)
             .with_glyphs(self.glyphs)
             .with_tube_radius(tube_radius(sim.delta_width));
-        let path = frame_path(&dir.path, sim.step);
-        std::fs::create_dir_all(path.parent().expect("frames dir"))?;
+        let path = self.dir.join(crate::output::step_name(sim.step, "png"));
+        std::fs::create_dir_all(&self.dir)?;
         self.renderer
             .render_png(&frame, &path)
             .with_context(|| format!("cannot write frame {}", path.display()))

@@ -444,3 +444,37 @@ pub fn plot_error_vs_cost(points: &[CostPoint], title: &str, png: &Path) -> Resu
     std::fs::rename(&tmp, png)
         .with_context(|| format!("cannot rename {} to {}", tmp.display(), png.display()))
 }
+
+/// diagnostics.png, drawn when the run ends, however it ends: a stopped
+/// run needs it most.
+pub struct DiagnosticsPlot {
+    csv: std::path::PathBuf,
+    png: std::path::PathBuf,
+}
+
+impl DiagnosticsPlot {
+    pub fn new(dir: &crate::output::RunDir) -> DiagnosticsPlot {
+        DiagnosticsPlot {
+            csv: dir.join("diagnostics.csv"),
+            png: dir.join("diagnostics.png"),
+        }
+    }
+}
+
+impl crate::run::Writer for DiagnosticsPlot {
+    fn name(&self) -> String {
+        self.png.display().to_string()
+    }
+
+    fn schedule(&self) -> crate::run::Schedule {
+        crate::run::Schedule::NEVER
+    }
+
+    fn write(&mut self, _run: &crate::run::Run<'_>) -> Result<()> {
+        Ok(())
+    }
+
+    fn finish(&mut self, _run: &crate::run::Run<'_>) -> Result<()> {
+        plot_diagnostics(&self.csv, &self.png)
+    }
+}

@@ -3,11 +3,13 @@
 //! 3D real FFTs a step needs — the floor a step cannot go below.
 
 use crate::fluid::{BackendKind, GpuOptions, create};
+use crate::run::{Run, Schedule, Session, Writer};
 use crate::scene::{BUILTIN, Scene};
-use crate::run::Simulation;
 use anyhow::{Context, Result};
 use serde::Serialize;
+use std::cell::RefCell;
 use std::path::Path;
+use std::rc::Rc;
 use std::time::Instant;
 
 #[derive(Clone, Debug, Serialize)]
@@ -24,7 +26,7 @@ pub struct BenchRow {
     /// Median time of the six 3D real FFTs of one step with the CPU
     /// backend's plans on this machine (the CPU step's floor).
     pub cpu_six_ffts_ms: f64,
-    /// Bytes a step must move through grid memory (DESIGN.md §4).
+    /// Bytes a step must move through grid memory (docs/numerics.md §14).
     pub bytes_per_step: u64,
     /// bytes_per_step / median step time.
     pub effective_gb_per_s: f64,
@@ -36,6 +38,8 @@ pub struct BenchRow {
 pub struct BenchReport {
     pub ibrod_version: String,
     pub machine: String,
+    /// UTC date of the measurement.
+    pub date: String,
     pub rows: Vec<BenchRow>,
 }
 
@@ -71,14 +75,57 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-pub fn run(
+/// Times every step after it is taken (a writer due every step), with the
+/// device time per phase when the backend profiles.
+struct StepTimer {
+    last: Instant,
+    log: Rc<RefCell<Vec<(f64, Vec<(String, f64)>)>>>,
+    profiled: bool,
+}
+
+impl Writer for StepTimer {
+    fn name(&self) -> String {
+        "step timer".into()
+    }
+
+    fn schedule(&self) -> Schedule {
+        Schedule {
+            every: 1,
+            ..Schedule::NEVER
+        }
+    }
+
+    fn write(&mut self, run: &Run<'_>) -> Result<()> {
+        let ms = self.last.elapsed().as_secs_f64() * 1e3;
+        let phases = if self.profiled {
+            run.sim.backend.phase_times()
+        } else {
+            Vec::new()
+        };
+        self.log.borrow_mut().push((ms, phases));
+        self.last = Instant::now();
+        Ok(())
+    }
+}
+
+/// Where `ibrod bench` writes its results besides the table.
+#[derive(Clone, Debug, Default)]
+pub struct BenchOutputs<'a> {
+    pub json: Option<&'a Path>,
+    /// A Markdown fragment (the machine line and the table) to this file,
+    /// or into its marked section when `section` is given.
+    pub markdown: Option<&'a Path>,
+    pub section: Option<&'a str>,
+}
+
+/// Measure every grid size of `cells` (3 warm-up steps, then `steps` timed).
+pub fn measure(
     kind: BackendKind,
     gpu: &GpuOptions,
     cells: &[usize],
     points: &[usize],
     steps: usize,
-    json: Option<&Path>,
-) -> Result<()> {
+) -> Result<BenchReport> {
     if steps == 0 {
         anyhow::bail!("--steps 0: need at least one timed step");
     }
@@ -90,7 +137,6 @@ pub fn run(
         );
     }
     let machine = machine_description();
-    println!("ibrod bench on {machine}");
     let mut rows = Vec::new();
     for (i, &n) in cells.iter().enumerate() {
         let np = points.get(i).copied().unwrap_or((100 * n / 32).max(8));
@@ -99,20 +145,22 @@ pub fn run(
         let name = backend.describe();
         let profiled = backend.enable_profiling().is_ok();
         let bytes = backend.bytes_per_step();
-        let mut sim = Simulation::new(&scene, backend);
-        for _ in 0..3 {
-            sim.step().context("warm-up step")?;
-        }
-        let mut times = Vec::with_capacity(steps);
-        let mut phases: Vec<Vec<(String, f64)>> = Vec::with_capacity(steps);
-        for _ in 0..steps {
-            let t = Instant::now();
-            sim.step().context("timed step")?;
-            times.push(t.elapsed().as_secs_f64() * 1e3);
-            if profiled {
-                phases.push(sim.backend.phase_times());
-            }
-        }
+        let mut session = Session::detached_on(&scene, kind, backend, Schedule::NEVER);
+        session
+            .run_quietly(3)
+            .into_result()
+            .context("warm-up step")?;
+        let log = Rc::new(RefCell::new(Vec::with_capacity(steps)));
+        session.add_writer(Box::new(StepTimer {
+            last: Instant::now(),
+            log: log.clone(),
+            profiled,
+        }));
+        session
+            .run_quietly(3 + steps as u64)
+            .into_result()
+            .context("timed step")?;
+        let (times, phases): (Vec<f64>, Vec<_>) = log.take().into_iter().unzip();
         let min = times.iter().copied().fold(f64::INFINITY, f64::min);
         let mut sorted = times.clone();
         let med = median(&mut sorted);
@@ -122,10 +170,11 @@ pub fn run(
             .position(|&t| t == sorted[sorted.len() / 2])
             .unwrap_or(0);
         let phases_ms = phases.get(mid).cloned().unwrap_or_default();
-        let mut loads = sim.rod.loads();
+        let rod = &mut session.sim.rod;
+        let mut loads = rod.loads();
         let t = Instant::now();
         for _ in 0..steps {
-            sim.rod.loads_into(&mut loads);
+            rod.loads_into(&mut loads);
         }
         let rod_loads_ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
         let ffts = crate::fluid::cpu::spectral::time_six_ffts_ms(scene.grid(), steps.clamp(3, 20));
@@ -144,6 +193,48 @@ pub fn run(
             phases_ms,
         });
     }
+    Ok(BenchReport {
+        ibrod_version: env!("CARGO_PKG_VERSION").into(),
+        machine,
+        date: crate::run::info::now()[..10].to_string(),
+        rows,
+    })
+}
+
+/// `ibrod bench`: measure, print the table, write what `outputs` asks for.
+pub fn run(
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    cells: &[usize],
+    points: &[usize],
+    steps: usize,
+    outputs: &BenchOutputs<'_>,
+) -> Result<()> {
+    if outputs.section.is_some() && outputs.markdown.is_none() {
+        anyhow::bail!("--section needs --markdown FILE (the file whose section to replace)");
+    }
+    println!("ibrod bench on {}", machine_description());
+    let report = measure(kind, gpu, cells, points, steps)?;
+    print_table(&report);
+    if let Some(path) = outputs.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(path) = outputs.markdown {
+        let md = markdown(&report, &command_line(kind, gpu, cells, points, steps));
+        match outputs.section {
+            Some(name) => replace_section(path, name, &md)?,
+            None => std::fs::write(path, md)
+                .with_context(|| format!("cannot write {}", path.display()))?,
+        }
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn print_table(report: &BenchReport) {
+    let rows = &report.rows;
     let mut backends: Vec<&str> = rows.iter().map(|r| r.backend.as_str()).collect();
     backends.dedup();
     for b in backends {
@@ -161,7 +252,7 @@ pub fn run(
         "MB/step",
         "GB/s"
     );
-    for r in &rows {
+    for r in rows {
         println!(
             "{:>6} {:>7} {:>10.3} {:>10.3} {:>9.1} {:>10.3} {:>12.3} {:>10.1} {:>9.2}",
             r.cells,
@@ -191,17 +282,101 @@ pub fn run(
             );
         }
     }
-    if let Some(path) = json {
-        let report = BenchReport {
-            ibrod_version: env!("CARGO_PKG_VERSION").into(),
-            machine,
-            rows,
-        };
-        std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote {}", path.display());
+}
+
+/// The `ibrod bench` command line that reproduces a report.
+fn command_line(
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    cells: &[usize],
+    points: &[usize],
+    steps: usize,
+) -> String {
+    let list = |v: &[usize]| {
+        v.iter()
+            .map(|n| n.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let mut c = format!(
+        "ibrod bench --backend {} --cells {} --steps {steps}",
+        format!("{kind:?}").to_lowercase(),
+        list(cells)
+    );
+    if !points.is_empty() {
+        c += &format!(" --points {}", list(points));
     }
-    Ok(())
+    if kind != BackendKind::Cpu {
+        c += &format!(" --fft {}", format!("{:?}", gpu.fft).to_lowercase());
+    }
+    c
+}
+
+/// The report as Markdown: the machine line, the command, the table, and
+/// the device time per phase when measured.
+pub fn markdown(report: &BenchReport, command: &str) -> String {
+    let mut md = format!(
+        "Measured on {} ({}), ibrod {}, with `{command}`:\n\n",
+        report.machine, report.date, report.ibrod_version
+    );
+    let mut backends: Vec<&str> = report.rows.iter().map(|r| r.backend.as_str()).collect();
+    backends.dedup();
+    for b in backends {
+        md += &format!("- backend: {b}\n");
+    }
+    md += "\n| cells | points | ms/step (median) | steps/s | rod loads, ms | six 3D real FFTs (CPU), ms | MB/step | GB/s |\n";
+    md += "|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for r in &report.rows {
+        md += &format!(
+            "| {}³ | {} | {:.2} | {:.0} | {:.3} | {:.2} | {:.1} | {:.1} |\n",
+            r.cells,
+            r.points,
+            r.median_ms_per_step,
+            r.steps_per_second,
+            r.rod_loads_ms,
+            r.cpu_six_ffts_ms,
+            r.bytes_per_step as f64 / 1e6,
+            r.effective_gb_per_s
+        );
+    }
+    if report.rows.iter().any(|r| !r.phases_ms.is_empty()) {
+        let names: Vec<&str> = report
+            .rows
+            .iter()
+            .find(|r| !r.phases_ms.is_empty())
+            .map(|r| r.phases_ms.iter().map(|(k, _)| k.as_str()).collect())
+            .unwrap_or_default();
+        md += &format!(
+            "\nDevice time per phase, ms (timestamp queries):\n\n| cells | {} |\n|---:|{}\n",
+            names.join(" | "),
+            "---:|".repeat(names.len())
+        );
+        for r in report.rows.iter().filter(|r| !r.phases_ms.is_empty()) {
+            let v: Vec<String> = r.phases_ms.iter().map(|(_, v)| format!("{v:.2}")).collect();
+            md += &format!("| {}³ | {} |\n", r.cells, v.join(" | "));
+        }
+    }
+    md
+}
+
+/// Replace the text between `<!-- bench:NAME -->` and `<!-- /bench:NAME -->`
+/// in `path` with `body`; both markers must be there already.
+pub fn replace_section(path: &Path, name: &str, body: &str) -> Result<()> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let (open, close) = (
+        format!("<!-- bench:{name} -->"),
+        format!("<!-- /bench:{name} -->"),
+    );
+    let (Some(a), Some(b)) = (text.find(&open), text.find(&close)) else {
+        anyhow::bail!(
+            "{} has no section '{name}': it needs the lines {open} and {close} around the place to fill",
+            path.display()
+        );
+    };
+    anyhow::ensure!(a < b, "{}: {close} comes before {open}", path.display());
+    let new = format!("{}{open}\n{body}{}", &text[..a], &text[b..]);
+    crate::output::write_atomically(path, |w| Ok(std::io::Write::write_all(w, new.as_bytes())?))
 }
 
 /// CPU model and core count, for the table's heading.

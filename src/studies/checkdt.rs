@@ -4,11 +4,14 @@
 //! trial is unstable when it stops (non-finite state, CFL > 1) or when the
 //! total energy, which the viscous system can only dissipate, grows.
 
-use crate::fluid::{BackendKind, GpuOptions, create};
+use crate::fluid::{BackendKind, GpuOptions};
+use crate::run::checks::Look;
+use crate::run::{Blowup, Check, Ending, Schedule, Session, Verdict};
 use crate::scene::Scene;
-use crate::run::Simulation;
 use anyhow::{Result, ensure};
 use serde::Serialize;
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::time::Instant;
 
 /// Total energy (elastic + kinetic) may exceed its initial value by this
@@ -43,7 +46,8 @@ pub struct Outcome {
     pub trials: Vec<Trial>,
 }
 
-/// Run `steps` steps of `scene` with time step `dt` and judge stability.
+/// Run `steps` steps of `scene` with time step `dt` and judge stability:
+/// the run's own stops (non-finite state, CFL), and [`EnergyGrowth`].
 pub fn trial(
     scene: &Scene,
     dt: f64,
@@ -54,57 +58,79 @@ pub fn trial(
     let mut s = scene.clone();
     s.time.dt = dt;
     s.time.end = dt * steps as f64;
-    let backend = create(kind, &s, gpu)?;
-    let mut sim = Simulation::new(&s, backend);
-    let d0 = sim.diagnostics();
-    let e0 = d0.elastic_energy + d0.kinetic_energy;
-    let mut out = Trial {
+    let rows = Schedule::snapshots(s.output.diagnostics_every.max(1));
+    let mut session = Session::detached(&s, kind, gpu, rows)?;
+    let stats = Rc::new(RefCell::new(Stats::default()));
+    session.add_check(Box::new(EnergyGrowth {
+        first: None,
+        stats: stats.clone(),
+    }));
+    let t0 = Instant::now();
+    let outcome = session.run_quietly(steps);
+    let wall_s = t0.elapsed().as_secs_f64();
+    let reason = match outcome.ending {
+        Ending::Completed => String::new(),
+        Ending::Stopped(b) => b.what,
+        Ending::Interrupted(i) => i.to_string(),
+        Ending::Failed(e) => return Err(e),
+    };
+    let st = stats.borrow();
+    Ok(Trial {
         dt,
         steps,
-        stable: true,
-        reason: String::new(),
-        energy_growth: 0.0,
-        max_cfl: 0.0,
-        length_drift: 0.0,
-        wall_s: 0.0,
-    };
-    let every = s.output.diagnostics_every.max(1);
-    let t0 = Instant::now();
-    for k in 1..=steps {
-        if let Err(e) = sim.step() {
-            out.stable = false;
-            out.reason = e.what;
-            break;
-        }
-        if k % every != 0 && k != steps {
-            continue;
-        }
-        let d = sim.diagnostics();
+        stable: reason.is_empty(),
+        reason,
+        energy_growth: st.energy_growth,
+        max_cfl: st.max_cfl,
+        length_drift: st.length_drift,
+        wall_s,
+    })
+}
+
+#[derive(Default)]
+struct Stats {
+    energy_growth: f64,
+    max_cfl: f64,
+    length_drift: f64,
+}
+
+/// Stops a trial whose total energy (elastic + kinetic) grew by more than
+/// [`ENERGY_GROWTH`] over its first row, and keeps the trial's statistics.
+struct EnergyGrowth {
+    /// (E0, L0) of the first row.
+    first: Option<(f64, f64)>,
+    stats: Rc<RefCell<Stats>>,
+}
+
+impl Check for EnergyGrowth {
+    fn check(&mut self, look: &Look<'_>) -> Verdict {
+        let Some(d) = look.row else {
+            return Verdict::Continue;
+        };
         let e = d.elastic_energy + d.kinetic_energy;
-        out.max_cfl = out.max_cfl.max(d.cfl);
-        out.length_drift = (d.length - d0.length) / d0.length;
-        if let Some(what) = crate::run::non_finite(&d) {
-            out.stable = false;
-            out.reason = what;
-            break;
+        let Some((e0, l0)) = self.first else {
+            self.first = Some((e, d.length));
+            return Verdict::Continue;
+        };
+        let mut st = self.stats.borrow_mut();
+        st.max_cfl = st.max_cfl.max(d.cfl);
+        st.length_drift = (d.length - l0) / l0;
+        if !e.is_finite() {
+            return Verdict::Continue;
         }
-        out.energy_growth = out.energy_growth.max((e - e0) / e0.max(f64::MIN_POSITIVE));
-        if d.cfl > 1.0 {
-            out.stable = false;
-            out.reason = format!("CFL max|u| Δt / h = {:.2} > 1", d.cfl);
-            break;
+        st.energy_growth = st.energy_growth.max((e - e0) / e0.max(f64::MIN_POSITIVE));
+        if st.energy_growth > ENERGY_GROWTH {
+            return Verdict::Stop(Blowup {
+                step: d.step,
+                time: d.time,
+                what: format!(
+                    "the energy grew by {:.1}% (a viscous system only loses energy)",
+                    st.energy_growth * 100.0
+                ),
+            });
         }
-        if out.energy_growth > ENERGY_GROWTH {
-            out.stable = false;
-            out.reason = format!(
-                "the energy grew by {:.1}% (a viscous system only loses energy)",
-                out.energy_growth * 100.0
-            );
-            break;
-        }
+        Verdict::Continue
     }
-    out.wall_s = t0.elapsed().as_secs_f64();
-    Ok(out)
 }
 
 /// Double Δt from the scene's value until a trial is unstable (or halve it

@@ -5,10 +5,10 @@
 //! ‖u_m − u_2m‖ / ‖u_2m − u_4m‖ are reported per component (≈ 2 for first
 //! order; the paper reports 1.86–2.22 at t = 40 s).
 
-use crate::fluid::{BackendKind, GpuOptions, Precision, create};
 use crate::fluid::VectorField;
+use crate::fluid::{BackendKind, GpuOptions, Precision};
+use crate::run::{Schedule, Session};
 use crate::scene::{Scene, steps_for};
-use crate::run::Simulation;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::path::Path;
@@ -171,17 +171,18 @@ pub struct Report {
 fn run_rung(scene: &Scene, kind: BackendKind, gpu: &GpuOptions) -> Result<(RungRow, VectorField)> {
     let n = scene.domain.cells;
     let end = scene.time.end;
-    let backend = create(kind, scene, gpu).with_context(|| format!("convergence rung {n}³"))?;
-    let name = backend.describe();
-    let precision = backend.precision();
-    let mut sim = Simulation::new(scene, backend);
+    let mut session = Session::detached(scene, kind, gpu, Schedule::NEVER)
+        .with_context(|| format!("convergence rung {n}³"))?;
+    let name = session.sim.backend.describe();
+    let precision = session.sim.backend.precision();
     let steps = steps_for(end, scene.time.dt);
     let t0 = Instant::now();
-    for _ in 0..steps {
-        sim.step()
-            .with_context(|| format!("convergence rung {n}³ on {name}"))?;
-    }
+    session
+        .run_quietly(steps)
+        .into_result()
+        .with_context(|| format!("convergence rung {n}³ on {name}"))?;
     let wall = t0.elapsed().as_secs_f64();
+    let sim = &session.sim;
     let u = sim.backend.download_velocity()?;
     let h = scene.grid().h();
     let c = scene.rod[0].delta_width.unwrap_or(h);

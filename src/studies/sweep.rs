@@ -5,12 +5,12 @@
 //! criterion; the sweep writes a summary table and a montage of the final
 //! shapes (rows and columns are the swept parameters).
 
-use crate::fluid::{BackendKind, GpuOptions, create};
-use crate::output::{RunDir, files_by_step, read_rod_csv};
+use crate::fluid::{BackendKind, GpuOptions};
+use crate::output::{files_by_step, read_rod_csv};
 use crate::render::{Frame, Renderer, RodView, draw_text, text_size};
 use crate::rod::topology;
+use crate::run::{Ending, Progress, RunInfo, RunStatus, Session};
 use crate::scene::Scene;
-use crate::run::{Progress, RunInfo, Simulation};
 use anyhow::{Context, Result, bail, ensure};
 use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
@@ -340,7 +340,7 @@ pub struct CaseResult {
     /// What Michell's criterion predicts: "stable" or "unstable".
     pub michell: String,
     /// run.json's status: "completed" or "stopped: …".
-    pub status: String,
+    pub status: RunStatus,
     pub time: f64,
     pub class: Option<Class>,
     pub length_drift: Option<f64>,
@@ -525,11 +525,13 @@ pub fn run(
                 case_dir.display()
             );
         }
-        if let Some(e) = run.stop {
-            if e.is::<crate::run::Interrupted>() {
-                interrupted = Some(e);
-            } else {
-                eprintln!("{label}: {e:#}");
+        match run.ending {
+            Some(Ending::Interrupted(i)) => interrupted = Some(i),
+            Some(Ending::Completed) | None => {}
+            Some(e) => {
+                if let Err(e) = e.into_result() {
+                    eprintln!("{label}: {e:#}");
+                }
             }
         }
         let (result, last) = (run.result, run.last);
@@ -552,8 +554,8 @@ pub fn run(
         Ok(()) => {}
         Err(e) => eprintln!("warning: no montage.png: {e:#}"),
     }
-    if let Some(e) = interrupted {
-        return Err(e);
+    if let Some(i) = interrupted {
+        return Err(anyhow::Error::new(i));
     }
     Ok(summary)
 }
@@ -628,8 +630,7 @@ pub type Final = Option<(Vec<DVec3>, Vec<DMat3>)>;
 /// an interrupted one is not reused.
 fn reuse(case_dir: &Path, scene: &Scene, kind: BackendKind) -> Option<(CaseResult, Final)> {
     let info = read_info(case_dir)?;
-    let ended = info.status == "completed" || info.status.starts_with("stopped:");
-    if !ended || info.scene != scene.resolved() || info.backend_kind != kind {
+    if !info.status.is_final() || info.scene != scene.resolved() || info.backend_kind != kind {
         return None;
     }
     let (_, last) = files_by_step(&case_dir.join("rod"), ".csv")
@@ -699,9 +700,9 @@ pub struct CaseRun {
     /// Names no case yet (empty name, row and column 0).
     pub result: CaseResult,
     pub last: Final,
-    /// A stop of the run (blow-up, Ctrl-C): the state up to it is still
-    /// classified.
-    pub stop: Option<anyhow::Error>,
+    /// How the run ended (None when reused); a stopped run's state up to
+    /// the stop is still classified.
+    pub ending: Option<Ending>,
     /// The run directory already held a completed run of this scene.
     pub reused: bool,
 }
@@ -722,11 +723,10 @@ pub fn run_or_reuse(
         return Ok(CaseRun {
             result,
             last,
-            stop: None,
+            ending: None,
             reused: true,
         });
     }
-    let fluid = create(kind, scene, gpu)?;
     // Files of an unfinished earlier run (snapshots of other steps) must not
     // be mistaken for this run's.
     if case_dir.exists() {
@@ -734,33 +734,20 @@ pub fn run_or_reuse(
             .with_context(|| format!("cannot clear {}", case_dir.display()))?;
     }
     let steps = scene.steps();
-    let mut info = RunInfo::new(key, scene, kind, fluid.as_ref(), steps);
-    let mut rundir = RunDir::create(case_dir, true, scene.time.dt)?;
-    let mut sim = Simulation::new(scene, fluid);
-    sim.scene_key = key.into();
-    let mut observers = crate::output::frames::for_scene(&sim)?;
-    let result = crate::run::run(
-        &mut sim,
-        &mut rundir,
-        &mut info,
-        steps,
-        &mut observers,
-        stop,
-        progress,
-    );
-    drop(rundir);
-    let png = case_dir.join("diagnostics.png");
-    if let Err(e) = crate::output::plot::plot_diagnostics(&case_dir.join("diagnostics.csv"), &png) {
-        eprintln!("warning: could not draw {}: {e:#}", png.display());
+    let mut session = Session::create(key, scene, kind, gpu, steps, case_dir, true)?;
+    let outcome = session.run(steps, stop, progress);
+    for u in &outcome.unwritten {
+        eprintln!("warning: could not write {u}");
     }
+    let sim = &session.sim;
     let finite = sim.rod.x.iter().all(|p| p.is_finite());
     let writhe_mid = writhe_at_half(case_dir, sim.time());
     let class = finite.then(|| classify_scene(&sim.scene, &sim.rod.x, writhe_mid));
     let last = finite.then(|| (sim.rod.x.clone(), sim.rod.triad.clone()));
     Ok(CaseRun {
-        result: case_result(scene, &info, class),
+        result: case_result(scene, &session.info, class),
         last,
-        stop: result.err(),
+        ending: Some(outcome.ending),
         reused: false,
     })
 }
@@ -813,7 +800,7 @@ fn write_summary(dir: &Path, s: &Summary) -> Result<()> {
             c.twists,
             c.twist_ratio,
             c.perturbation,
-            c.status.replace('"', "'"),
+            c.status.to_string().replace('"', "'"),
             c.time,
             c.michell,
             c.agrees().map_or(String::new(), |a| a.to_string()),
@@ -972,7 +959,7 @@ pub fn montage(s: &Summary, finals: &[Final], base: &Scene, path: &Path) -> Resu
             ),
             None => (
                 "no final state".into(),
-                case.status.chars().take(40).collect(),
+                case.status.to_string().chars().take(40).collect(),
             ),
         };
         let colour = if case.agrees() == Some(false) {

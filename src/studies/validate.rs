@@ -8,11 +8,11 @@
 //! continues where it stopped.
 
 use crate::fluid::{BackendKind, GpuOptions};
-use crate::studies::converge;
 use crate::output::{files_by_step, read_rod_csv};
 use crate::render::{Frame, Renderer, RodView};
-use crate::scene::Scene;
 use crate::run::Progress;
+use crate::scene::Scene;
+use crate::studies::converge;
 use crate::studies::sweep::{self, Axis, CaseResult, Final, Param, Plan, State};
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
@@ -165,11 +165,14 @@ impl Ctx<'_> {
             self.stop,
             &mut progress,
         )?;
-        if let Some(e) = run.stop {
-            if e.is::<crate::run::Interrupted>() {
-                return Err(e);
+        match run.ending {
+            Some(crate::run::Ending::Interrupted(i)) => return Err(anyhow::Error::new(i)),
+            Some(e) => {
+                if let Err(e) = e.into_result() {
+                    eprintln!("  {key}: {e:#}");
+                }
             }
-            eprintln!("  {key}: {e:#}");
+            None => {}
         }
         let (mut r, fin) = (run.result, run.last);
         r.name = key.into();
@@ -809,7 +812,7 @@ fn lengths(cx: &mut Ctx, md: &mut String) {
         .iter()
         .filter_map(|(n, c)| {
             c.length_drift
-                .filter(|d| d.abs() > crate::run::MAX_LENGTH_DRIFT)
+                .filter(|d| d.abs() > crate::run::checks::MAX_LENGTH_DRIFT)
                 .map(|d| format!("{n} ({:+.2}%)", d * 100.0))
         })
         .collect();

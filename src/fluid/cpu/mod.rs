@@ -4,11 +4,11 @@
 pub mod coupling;
 pub mod spectral;
 
-use coupling::{interpolate, spread};
-use spectral::{SpectralSolver, build_rhs};
-use crate::fluid::{FluidParams, VectorField};
 use crate::fluid::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
+use crate::fluid::{FluidParams, VectorField};
+use coupling::{interpolate, spread};
 use rayon::prelude::*;
+use spectral::{SpectralSolver, build_rhs};
 
 pub struct CpuFluid {
     pub params: FluidParams,

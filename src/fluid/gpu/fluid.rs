@@ -3,11 +3,11 @@
 //!
 //!   clear f_b ▸ spread ▸ rhs ▸ FFT ▸ solve ▸ iFFT ▸ interpolate ▸ copy U,W
 
-use crate::device::GpuContext;
 use super::fft::{FftBuffers, GpuFft, Stamps};
 use super::kernels::{self, GpuPoint, GridBuffers, Kernel, RodHeader};
-use crate::fluid::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
+use crate::device::GpuContext;
 use crate::fluid::delta::DeltaKernel;
+use crate::fluid::{FluidBackend, FluidSummary, RodCoupling, RodVelocity};
 use crate::fluid::{FluidParams, VectorField};
 use anyhow::{Context, Result, bail, ensure};
 use glam::DVec3;
@@ -536,6 +536,10 @@ impl FluidBackend for GpuFluid {
 
     fn enable_profiling(&mut self) -> Result<()> {
         GpuFluid::enable_profiling(self)
+    }
+
+    fn adapter(&self) -> Option<String> {
+        Some(self.ctx.summary.line())
     }
 
     fn fft(&self) -> Option<&'static str> {

@@ -10,8 +10,8 @@
 //! `super::fft`. Twiddles are one f32 table e^{-2πi m/N}, m in 0..N,
 //! computed in f64 on the host. No atomics: results are deterministic.
 
-use crate::device::GpuContext;
 use super::fft::{FftBuffers, GpuFft, Stamps};
+use crate::device::GpuContext;
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
 

@@ -40,9 +40,9 @@
 //! current device allows. `VkFft::new` checks every pass against the device
 //! limits and fails with a message naming the limit.
 
-use crate::device::GpuContext;
 use super::fft::{FftBuffers, GpuFft, Stamps};
 use super::kernels::{STORAGE, fold};
+use crate::device::GpuContext;
 use anyhow::{Context, Result, anyhow, bail, ensure};
 use std::borrow::Cow;
 use std::collections::HashMap;

@@ -1,0 +1,143 @@
+//! Rod snapshots: rod/<step>.csv (full f64, the format `ibrod render` and
+//! shape files read) and rod/<step>.vtp with the rod.pvd series for
+//! ParaView.
+
+use super::vtk::{PvdWriter, RodSnapshot, write_rod_vtp};
+use super::{RunDir, step_name};
+use crate::rod::Rod;
+use crate::run::{Run, Schedule, Writer};
+use anyhow::{Context, Result};
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+pub const ROD_HEADER: &str = "x,y,z,d1x,d1y,d1z,d2x,d2y,d2z,d3x,d3y,d3z";
+
+/// Rod snapshot: one row per point, full f64 precision (Rust's shortest
+/// round-trip formatting, so parsing the file gives back the same bits).
+pub fn write_rod_csv(path: &Path, rod: &Rod) -> Result<()> {
+    let mut w = BufWriter::new(File::create(path)?);
+    writeln!(w, "{ROD_HEADER}")?;
+    for (x, d) in rod.x.iter().zip(&rod.triad) {
+        let (a, b, c) = (d.x_axis, d.y_axis, d.z_axis);
+        writeln!(
+            w,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            x.x, x.y, x.z, a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z
+        )?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Parse a rod snapshot back: (positions, triads).
+pub fn read_rod_csv(path: &Path) -> Result<(Vec<glam::DVec3>, Vec<glam::DMat3>)> {
+    let text =
+        fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    if header != ROD_HEADER {
+        anyhow::bail!(
+            "{}: header is '{header}', expected '{ROD_HEADER}'",
+            path.display()
+        );
+    }
+    let mut xs = Vec::new();
+    let mut ds = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|s| s.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("{} line {}: not a number", path.display(), i + 2))?;
+        if v.len() != 12 {
+            anyhow::bail!(
+                "{} line {}: {} columns, expected 12",
+                path.display(),
+                i + 2,
+                v.len()
+            );
+        }
+        xs.push(glam::DVec3::new(v[0], v[1], v[2]));
+        ds.push(glam::DMat3::from_cols(
+            glam::DVec3::new(v[3], v[4], v[5]),
+            glam::DVec3::new(v[6], v[7], v[8]),
+            glam::DVec3::new(v[9], v[10], v[11]),
+        ));
+    }
+    Ok((xs, ds))
+}
+
+/// rod/<step>.csv and rod/<step>.vtp every `rod_every` steps, at the start,
+/// at the end and at a blow-up; U and W of the step when it has them.
+pub struct RodSnapshots {
+    dir: PathBuf,
+    pvd: PathBuf,
+    schedule: Schedule,
+    series: Option<PvdWriter>,
+    last: Option<u64>,
+}
+
+impl RodSnapshots {
+    pub fn new(run: &RunDir, every: u64) -> RodSnapshots {
+        RodSnapshots {
+            dir: run.join("rod"),
+            pvd: run.join("rod.pvd"),
+            schedule: Schedule::snapshots(every).on_blowup(),
+            series: None,
+            last: None,
+        }
+    }
+}
+
+impl Writer for RodSnapshots {
+    fn name(&self) -> String {
+        format!("rod snapshots in {}", self.dir.display())
+    }
+
+    fn schedule(&self) -> Schedule {
+        self.schedule
+    }
+
+    fn start(&mut self, _run: &Run<'_>) -> Result<()> {
+        fs::create_dir_all(&self.dir)?;
+        self.series = Some(PvdWriter::new(&self.pvd)?);
+        Ok(())
+    }
+
+    fn resume(&mut self, run: &Run<'_>) -> Result<()> {
+        fs::create_dir_all(&self.dir)?;
+        self.series = Some(PvdWriter::open_existing(&self.pvd, run.sim.time())?);
+        self.last = Some(run.sim.step);
+        Ok(())
+    }
+
+    fn write(&mut self, run: &Run<'_>) -> Result<()> {
+        let (sim, step) = (run.sim, run.sim.step);
+        if self.last == Some(step) {
+            return Ok(());
+        }
+        let csv = self.dir.join(step_name(step, "csv"));
+        write_rod_csv(&csv, &sim.rod).with_context(|| format!("cannot write {}", csv.display()))?;
+        // Step 0 has no velocity yet: the fluid is at rest.
+        let v = (step > 0)
+            .then_some(&sim.last_velocity)
+            .filter(|v| v.u.len() == sim.rod.x.len());
+        let snap = RodSnapshot {
+            x: &sim.rod.x,
+            triad: &sim.rod.triad,
+            u: v.map(|v| v.u.as_slice()),
+            w: v.map(|v| v.w.as_slice()),
+            ds: sim.rod.ds,
+            closed: true,
+        };
+        let name = step_name(step, "vtp");
+        let vtp = self.dir.join(&name);
+        write_rod_vtp(&vtp, &snap).with_context(|| format!("cannot write {}", vtp.display()))?;
+        if let Some(s) = &mut self.series {
+            s.add(sim.time(), &format!("rod/{name}"))?;
+        }
+        self.last = Some(step);
+        Ok(())
+    }
+}

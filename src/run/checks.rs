@@ -1,0 +1,213 @@
+//! Checks: plug-ins of the runner that look at the state after each step
+//! and on each diagnostic row, and say whether the run may go on. Each
+//! returns a typed verdict; the runner acts on it (prints and records a
+//! warning, or stops the run with the reason, writing the failing state).
+
+use super::info::Crossing;
+use super::simulation::{Simulation, StepReport};
+use crate::output::Diagnostics;
+use crate::rod::topology;
+
+/// Why a run stopped before its end.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("run stopped at step {step} (t = {time} s): {what}")]
+pub struct Blowup {
+    pub step: u64,
+    pub time: f64,
+    pub what: String,
+}
+
+/// What a check says.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    Continue,
+    Warn(Warning),
+    Stop(Blowup),
+}
+
+/// A warning: printed, and recorded in run.json (`crossings` when it is
+/// one, else `warnings`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Warning {
+    pub message: String,
+    pub crossing: Option<Crossing>,
+}
+
+/// What a check is shown.
+pub struct Look<'a> {
+    pub sim: &'a Simulation,
+    /// The step just taken; None at the start and at the end of a run.
+    pub step: Option<&'a StepReport>,
+    /// The diagnostic row of this step, on diagnostic steps.
+    pub row: Option<&'a Diagnostics>,
+    /// (L_end − L_0) / L_0, at the end of a run whose first length is known.
+    pub length_drift: Option<f64>,
+}
+
+pub trait Check {
+    /// After every step (with `step`), on every diagnostic row (with `row`),
+    /// and once at the end (neither; `length_drift` set).
+    fn check(&mut self, look: &Look<'_>) -> Verdict;
+}
+
+/// The checks every run makes.
+pub fn standard(last_row: Option<Diagnostics>) -> Vec<Box<dyn Check>> {
+    vec![
+        Box::new(NonFinite),
+        Box::new(Cfl),
+        Box::new(SelfCrossing { last: last_row }),
+        Box::new(LengthDrift),
+    ]
+}
+
+/// A non-finite rod velocity (before it is applied) or diagnostic stops the run.
+pub struct NonFinite;
+
+impl Check for NonFinite {
+    fn check(&mut self, look: &Look<'_>) -> Verdict {
+        if let Some(s) = look.step
+            && !s.applied
+        {
+            return Verdict::Stop(Blowup {
+                step: s.step,
+                time: s.step as f64 * look.sim.scene.time.dt,
+                what: "the interpolated rod velocity became non-finite (NaN or infinite); \
+                       the time step is too large for these moduli: lower time.dt"
+                    .into(),
+            });
+        }
+        if let Some(d) = look.row
+            && let Some(what) = non_finite(d)
+        {
+            return Verdict::Stop(Blowup {
+                step: d.step,
+                time: d.time,
+                what,
+            });
+        }
+        Verdict::Continue
+    }
+}
+
+/// The first diagnostic that is not finite, as a message for the stop.
+pub fn non_finite(d: &Diagnostics) -> Option<String> {
+    let fields = [
+        ("length", d.length),
+        ("elastic_energy", d.elastic_energy),
+        ("kinetic_energy", d.kinetic_energy),
+        ("max_speed", d.max_speed),
+        ("twist", d.twist),
+        ("writhe", d.writhe),
+    ];
+    fields.iter().find(|(_, v)| !v.is_finite()).map(|(k, v)| {
+        format!("diagnostic {k} became {v}; the state is no longer finite: lower time.dt or check the moduli")
+    })
+}
+
+/// CFL number max|U| Δt / h above 1 stops the run: every step from the rod
+/// velocities (that is where the flow is fastest), on diagnostic rows from
+/// the whole grid.
+pub struct Cfl;
+
+impl Check for Cfl {
+    fn check(&mut self, look: &Look<'_>) -> Verdict {
+        let dt = look.sim.scene.time.dt;
+        let h = look.sim.scene.grid().h();
+        if let Some(s) = look.step
+            && s.applied
+        {
+            let cfl = s.max_rod_speed * dt / h;
+            if cfl > 1.0 {
+                return Verdict::Stop(Blowup {
+                    step: s.step,
+                    time: look.sim.time(),
+                    what: format!(
+                        "CFL number max|U| Δt / h = {cfl:.3} exceeds 1 (max |U| = {:.4} cm/s); \
+                         lower time.dt below {:.3e} s",
+                        s.max_rod_speed,
+                        dt / cfl
+                    ),
+                });
+            }
+        }
+        if let Some(d) = look.row
+            && d.cfl > 1.0
+        {
+            return Verdict::Stop(Blowup {
+                step: d.step,
+                time: d.time,
+                what: format!(
+                    "CFL number of the fluid max|u| Δt / h = {:.3} exceeds 1; lower time.dt below {:.3e} s",
+                    d.cfl,
+                    dt / d.cfl
+                ),
+            });
+        }
+        Verdict::Continue
+    }
+}
+
+/// Lk = Tw + Wr changes by ±2 exactly when the rod passes through itself:
+/// a jump between two diagnostic rows is a crossing in between.
+pub struct SelfCrossing {
+    /// The previous row (a resumed run takes it from diagnostics.csv).
+    pub last: Option<Diagnostics>,
+}
+
+impl Check for SelfCrossing {
+    fn check(&mut self, look: &Look<'_>) -> Verdict {
+        let Some(d) = look.row else {
+            return Verdict::Continue;
+        };
+        let prev = self.last.replace(*d);
+        let Some(prev) = prev else {
+            return Verdict::Continue;
+        };
+        let Some(jump) = topology::crossing(prev.link, d.link) else {
+            return Verdict::Continue;
+        };
+        Verdict::Warn(Warning {
+            message: format!(
+                "the rod passed through itself between step {} and step {} (t = {} s): Lk went \
+                 from {:.3} to {:.3} ({jump:+}); the rod is under-resolved (use more points or a smaller time.dt)",
+                prev.step, d.step, d.time, prev.link, d.link
+            ),
+            crossing: Some(Crossing {
+                step: d.step,
+                time: d.time,
+                after_step: prev.step,
+                link_before: prev.link,
+                link_after: d.link,
+                min_distance_before: prev.min_distance,
+                min_distance_after: d.min_distance,
+            }),
+        })
+    }
+}
+
+/// The paper keeps the rod length within 2% (section 5); a run that drifts
+/// further warns.
+pub const MAX_LENGTH_DRIFT: f64 = 0.02;
+
+/// Warns at the end of a run whose length changed by more than
+/// [`MAX_LENGTH_DRIFT`].
+pub struct LengthDrift;
+
+impl Check for LengthDrift {
+    fn check(&mut self, look: &Look<'_>) -> Verdict {
+        match look.length_drift {
+            Some(d) if look.step.is_none() && look.row.is_none() && d.abs() > MAX_LENGTH_DRIFT => {
+                Verdict::Warn(Warning {
+                    message: format!(
+                        "the rod length changed by {:+.2}% (the paper keeps it within {}%): the rod is stretched \
+                         more than the model resolves; use more points, a smaller time.dt or a larger stretch_modulus",
+                        d * 100.0,
+                        MAX_LENGTH_DRIFT * 100.0
+                    ),
+                    crossing: None,
+                })
+            }
+            _ => Verdict::Continue,
+        }
+    }
+}

@@ -1,0 +1,177 @@
+//! run.json: what a run directory says about its run.
+
+use crate::fluid::{BackendKind, FluidBackend};
+use crate::scene::Scene;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+
+/// Where a run stands. Serialised as the strings run.json has always held:
+/// "running", "completed", "interrupted: <message>", "stopped: <reason>".
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunStatus {
+    Running,
+    Completed,
+    Interrupted(String),
+    Stopped(String),
+}
+
+impl RunStatus {
+    pub fn is_completed(&self) -> bool {
+        matches!(self, RunStatus::Completed)
+    }
+
+    /// Completed or stopped: running it again gives the same result, so a
+    /// sweep may reuse it. Running and interrupted runs are unfinished.
+    pub fn is_final(&self) -> bool {
+        matches!(self, RunStatus::Completed | RunStatus::Stopped(_))
+    }
+}
+
+impl fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunStatus::Running => f.write_str("running"),
+            RunStatus::Completed => f.write_str("completed"),
+            RunStatus::Interrupted(m) => write!(f, "interrupted: {m}"),
+            RunStatus::Stopped(m) => write!(f, "stopped: {m}"),
+        }
+    }
+}
+
+impl std::str::FromStr for RunStatus {
+    type Err = String;
+    fn from_str(s: &str) -> Result<RunStatus, String> {
+        match s {
+            "running" => Ok(RunStatus::Running),
+            "completed" => Ok(RunStatus::Completed),
+            _ => {
+                if let Some(m) = s.strip_prefix("interrupted: ") {
+                    Ok(RunStatus::Interrupted(m.into()))
+                } else if let Some(m) = s.strip_prefix("stopped: ") {
+                    Ok(RunStatus::Stopped(m.into()))
+                } else {
+                    Err(format!(
+                        "unknown run status '{s}' (expected running, completed, interrupted: …, stopped: …)"
+                    ))
+                }
+            }
+        }
+    }
+}
+
+impl PartialEq<&str> for RunStatus {
+    fn eq(&self, other: &&str) -> bool {
+        self.to_string() == *other
+    }
+}
+
+impl Serialize for RunStatus {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for RunStatus {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<RunStatus, D::Error> {
+        String::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+/// run.json.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunInfo {
+    pub ibrod_version: String,
+    pub scene_key: String,
+    pub scene: Scene,
+    pub backend_kind: BackendKind,
+    pub backend: String,
+    /// The GPU adapter the run used (name, driver), when it used one.
+    #[serde(default)]
+    pub adapter: Option<String>,
+    /// The GPU FFT the run used; a resume with `--fft auto` keeps it.
+    #[serde(default)]
+    pub fft: Option<String>,
+    pub started: String,
+    pub finished: Option<String>,
+    pub status: RunStatus,
+    /// The step the run is to reach.
+    pub end_step: u64,
+    pub steps_done: u64,
+    pub time_reached: f64,
+    /// Wall time of this invocation (a resumed run counts from its resume).
+    pub wall_seconds: f64,
+    pub steps_per_second: f64,
+    pub warnings: Vec<String>,
+    /// Rod length at step 0.
+    pub initial_length: Option<f64>,
+    /// (L_end − L_0) / L_0 of the rod length; the paper keeps it under 2%.
+    pub length_drift: Option<f64>,
+    /// Steps at which the run was resumed from a checkpoint.
+    #[serde(default)]
+    pub resumed_at: Vec<u64>,
+    /// Self-crossings seen by the detector: Lk jumped between two
+    /// diagnostic rows, so the rod passed through itself in between.
+    #[serde(default)]
+    pub crossings: Vec<Crossing>,
+    /// Outputs that could not be written when the run ended (file: error).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unwritten: Vec<String>,
+}
+
+impl RunInfo {
+    /// The record of a fresh run of `scene` (key `scene_key`) to `end_step`
+    /// on `backend`, started now.
+    pub fn new(
+        scene_key: &str,
+        scene: &Scene,
+        backend_kind: BackendKind,
+        backend: &dyn FluidBackend,
+        end_step: u64,
+    ) -> RunInfo {
+        RunInfo {
+            ibrod_version: env!("CARGO_PKG_VERSION").into(),
+            scene_key: scene_key.into(),
+            scene: scene.resolved(),
+            backend_kind,
+            backend: backend.describe(),
+            adapter: backend.adapter(),
+            fft: backend.fft().map(str::to_string),
+            started: now(),
+            finished: None,
+            status: RunStatus::Running,
+            end_step,
+            steps_done: 0,
+            time_reached: 0.0,
+            wall_seconds: 0.0,
+            steps_per_second: 0.0,
+            warnings: scene.warnings(),
+            initial_length: None,
+            length_drift: None,
+            resumed_at: Vec::new(),
+            crossings: Vec::new(),
+            unwritten: Vec::new(),
+        }
+    }
+}
+
+/// The current UTC time as run.json writes it.
+pub fn now() -> String {
+    humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string()
+}
+
+/// One detected self-crossing.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Crossing {
+    /// The first diagnostic step after the crossing, and its time.
+    pub step: u64,
+    pub time: f64,
+    /// The previous diagnostic step (the crossing happened in between).
+    pub after_step: u64,
+    pub link_before: f64,
+    pub link_after: f64,
+    /// Minimum self-distance at the two rows, cm.
+    pub min_distance_before: f64,
+    pub min_distance_after: f64,
+}

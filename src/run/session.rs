@@ -1,0 +1,190 @@
+//! Opening a run: the one place that turns a scene (or a run directory)
+//! into a backend, a simulation, its writers and checks. Every command
+//! (run, resume, sweep, validate, converge, check-dt, bench) starts here.
+
+use super::checks::{self, Check};
+use super::info::RunInfo;
+use super::runner::{Begin, Outcome, Progress, Runner, Writer};
+use super::schedule::Schedule;
+use super::simulation::Simulation;
+use crate::fluid::gpu::fluid::FftKind;
+use crate::fluid::{BackendKind, FluidBackend, GpuOptions};
+use crate::output::{RunDir, checkpoint, diagnostics, run_json, writers};
+use crate::scene::Scene;
+use anyhow::Result;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+pub struct Session {
+    pub sim: Simulation,
+    pub info: RunInfo,
+    /// None for runs that write nothing (bench, converge, check-dt).
+    pub dir: Option<RunDir>,
+    pub runner: Runner,
+    /// Notes for the user from opening (skipped checkpoints, precision).
+    pub notes: Vec<String>,
+}
+
+impl Session {
+    /// A fresh run of `scene` (named `key`) to `end_step`, writing what the
+    /// scene asks for into `out`.
+    pub fn create(
+        key: &str,
+        scene: &Scene,
+        kind: BackendKind,
+        gpu: &GpuOptions,
+        end_step: u64,
+        out: &Path,
+        force: bool,
+    ) -> Result<Session> {
+        let fluid = open_backend(kind, scene, gpu)?;
+        let dir = RunDir::create(out, force)?;
+        let mut sim = Simulation::new(scene, fluid);
+        sim.scene_key = key.into();
+        let info = RunInfo::new(key, &sim.scene, kind, sim.backend.as_ref(), end_step);
+        let runner = Runner {
+            writers: writers::for_scene(&sim.scene, &dir)?,
+            checks: checks::standard(None),
+            rows: writers::row_schedule(&sim.scene),
+            begin: Begin::Fresh,
+            dir_label: dir.path.display().to_string(),
+        };
+        Ok(Session {
+            sim,
+            info,
+            dir: Some(dir),
+            runner,
+            notes: Vec::new(),
+        })
+    }
+
+    /// Continue the run in `dir` from its newest intact checkpoint, on
+    /// `kind` (default: the backend it ran on), appending to its outputs.
+    pub fn resume(dir: &Path, kind: Option<BackendKind>, gpu: &GpuOptions) -> Result<Session> {
+        let mut info = run_json::read(dir)?;
+        let (ck, mut notes) = checkpoint::read_newest(dir)?;
+        let kind = kind.unwrap_or(info.backend_kind);
+        // Keep the FFT the run started with unless told otherwise: another FFT
+        // rounds differently and the continuation would not be bitwise the same.
+        let mut gpu = gpu.clone();
+        if gpu.fft == FftKind::Auto
+            && let Some(fft) = fft_named(info.fft.as_deref())
+        {
+            gpu.fft = fft;
+        }
+        let fluid = open_backend(kind, &ck.header.scene, &gpu)?;
+        let precision = fluid.precision();
+        if precision != ck.header.precision {
+            notes.push(format!(
+                "the checkpoint holds {:?} fields and the {} backend {:?}; the continuation is not bitwise \
+                 identical to an uninterrupted run",
+                ck.header.precision,
+                fluid.describe(),
+                precision
+            ));
+        }
+        let step = ck.header.step;
+        let run_dir = RunDir::existing(dir)?;
+        let sim = Simulation::from_checkpoint(ck, fluid)?;
+        info.backend = sim.backend.describe();
+        info.adapter = sim.backend.adapter();
+        info.resumed_at.push(step);
+        let last_row = diagnostics::last_row_until(&run_dir.join("diagnostics.csv"), step);
+        let runner = Runner {
+            writers: writers::for_scene(&sim.scene, &run_dir)?,
+            checks: checks::standard(last_row),
+            rows: writers::row_schedule(&sim.scene),
+            begin: Begin::Resumed,
+            dir_label: run_dir.path.display().to_string(),
+        };
+        Ok(Session {
+            sim,
+            info,
+            dir: Some(run_dir),
+            runner,
+            notes,
+        })
+    }
+
+    /// A run that writes nothing (bench, converge, check-dt): the standard
+    /// stops (non-finite state, CFL) and no diagnostic rows unless `rows`
+    /// asks for them.
+    pub fn detached(
+        scene: &Scene,
+        kind: BackendKind,
+        gpu: &GpuOptions,
+        rows: Schedule,
+    ) -> Result<Session> {
+        let fluid = open_backend(kind, scene, gpu)?;
+        Ok(Session::detached_on(scene, kind, fluid, rows))
+    }
+
+    /// [`Session::detached`] on a backend already built (e.g. one with
+    /// profiling enabled).
+    pub fn detached_on(
+        scene: &Scene,
+        kind: BackendKind,
+        fluid: Box<dyn FluidBackend>,
+        rows: Schedule,
+    ) -> Session {
+        let sim = Simulation::new(scene, fluid);
+        let steps = scene.steps();
+        let info = RunInfo::new("", &sim.scene, kind, sim.backend.as_ref(), steps);
+        let runner = Runner {
+            writers: Vec::new(),
+            checks: vec![Box::new(checks::NonFinite), Box::new(checks::Cfl)],
+            rows,
+            begin: Begin::Fresh,
+            dir_label: String::new(),
+        };
+        Session {
+            sim,
+            info,
+            dir: None,
+            runner,
+            notes: Vec::new(),
+        }
+    }
+
+    pub fn add_writer(&mut self, w: Box<dyn Writer>) {
+        self.runner.writers.push(w);
+    }
+
+    pub fn add_check(&mut self, c: Box<dyn Check>) {
+        self.runner.checks.push(c);
+    }
+
+    /// Run to `end_step` (Ctrl-C through `stop`); may be called again to go on.
+    pub fn run(
+        &mut self,
+        end_step: u64,
+        stop: &AtomicBool,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Outcome {
+        self.runner
+            .run(&mut self.sim, &mut self.info, end_step, stop, progress)
+    }
+
+    /// Run to `end_step` with no Ctrl-C and no progress report.
+    pub fn run_quietly(&mut self, end_step: u64) -> Outcome {
+        self.run(end_step, &AtomicBool::new(false), &mut |_| {})
+    }
+}
+
+/// The backend of a validated scene.
+fn open_backend(
+    kind: BackendKind,
+    scene: &Scene,
+    gpu: &GpuOptions,
+) -> Result<Box<dyn FluidBackend>> {
+    crate::fluid::create(kind, scene, gpu)
+}
+
+/// The FFT run.json names.
+fn fft_named(name: Option<&str>) -> Option<FftKind> {
+    match name? {
+        "stockham" => Some(FftKind::Stockham),
+        "vkfft" => Some(FftKind::Vkfft),
+        _ => None,
+    }
+}
