@@ -1,4 +1,4 @@
-// The spectral solve of (57)-(58), DESIGN.md §1, one invocation per mode of
+// The spectral solve of (57)-(58), docs/numerics.md §7, one invocation per mode of
 // the half spectrum (m_x in 0..=N/2, x-fastest: m_x + (N/2+1)(m_y + N m_z)):
 //   û' = r̂ / (ρ/Δt + μλ),  û = û' - g (g·û') / |g|²  where |g|² > 0,
 // and û = û' at the 8 modes with every m_α ∈ {0, N/2}, where g = 0 exactly.

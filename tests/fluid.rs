@@ -1,5 +1,5 @@
 //! Tests of the f64 CPU fluid backend against the identities of the paper
-//! (37)-(39), (64), (70) and the per-mode formulas of DESIGN.md §1.
+//! (37)-(39), (64), (70) and the per-mode formulas of docs/numerics.md §7.
 //! Tolerances are measured values times a safety factor of about 10-100;
 //! the measured value is written beside each assertion (rerun with
 //! `-- --nocapture` to see the `measured ...` lines).

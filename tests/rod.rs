@@ -727,7 +727,7 @@ fn min_distance_finds_closest_pair() {
     assert!((expect - chord(1)).abs() < 1e-3);
 }
 
-/// Parallel diagnostics are bitwise reproducible (DESIGN.md §1, determinism).
+/// Parallel diagnostics are bitwise reproducible (docs/numerics.md §13).
 #[test]
 fn topology_is_deterministic() {
     let rod = smooth_random_rod(700, 42);

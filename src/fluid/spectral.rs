@@ -1,4 +1,4 @@
-//! The FFT solve of (57)-(58) as DESIGN.md §1 states it, and upwind advection.
+//! The FFT solve of (57)-(58) (docs/numerics.md §7) and upwind advection (§6).
 //!
 //! Real field layout: x-fastest, `i + N (j + N k)` (see `mod.rs`).
 //!

@@ -87,7 +87,7 @@ pub fn gauss_segment_pair(p1: DVec3, p2: DVec3, p3: DVec3, p4: DVec3) -> f64 {
 
 /// Rows are summed in index order after the parallel map: rayon's own
 /// `sum` reduces in a schedule-dependent order, which would break the
-/// bitwise run-to-run determinism the diagnostics promise (DESIGN.md §1).
+/// bitwise run-to-run determinism the diagnostics promise (docs/numerics.md §13).
 fn ordered_sum(rows: &[f64]) -> f64 {
     rows.iter().sum()
 }
@@ -160,7 +160,7 @@ pub fn min_distance(x: &[DVec3], skip: usize) -> f64 {
 
 /// A topology change between two states of the same rod: Lk is an integer
 /// for a closed framed curve and changes only when the curve passes through
-/// itself, by ±2 per crossing (DESIGN.md §1). Returns the change in Lk,
+/// itself, by ±2 per crossing (docs/numerics.md §11). Returns the change in Lk,
 /// rounded, when it is not zero. Rounding tolerates the small non-integer
 /// part a discretised Tw + Wr carries (below 1e-6 in practice).
 pub fn crossing(link_before: f64, link_after: f64) -> Option<i64> {
