@@ -1,4 +1,4 @@
-//! Scene files: TOML, one scene per file, CGS units (DESIGN.md §3).
+//! Scene files: TOML, one scene per file, CGS units (README, "Scene files").
 //!
 //! Parsing rejects unknown keys; [`Scene::validate`] rejects every value
 //! outside its range before any work starts, naming the key, the value and

@@ -316,7 +316,7 @@ struct SolveParams {
     _pad2: f32,
 }
 
-/// solve.wgsl: Helmholtz solve and projection per mode (DESIGN.md §1). Owns
+/// solve.wgsl: Helmholtz solve and projection per mode (docs/numerics.md §7). Owns
 /// the symbol tables g(m), λ(m), computed in f64.
 pub struct Solve {
     pub kernel: Kernel,
