@@ -28,6 +28,10 @@ pub const KEEP: usize = 2;
 pub struct Header {
     pub step: u64,
     pub scene_key: String,
+    /// [`scene_hash`] of `scene`: what identifies the run a checkpoint
+    /// belongs to (empty in checkpoints written before it was recorded).
+    #[serde(default)]
+    pub scene_hash: String,
     pub scene: Scene,
     pub precision: Precision,
     pub cells: usize,
@@ -114,6 +118,7 @@ impl Checkpoint {
         );
         let hlen = r.u32()? as usize;
         let header: Header = serde_json::from_slice(r.take(hlen)?).context("checkpoint header")?;
+        check_header(&header, body.len() - r.at)?;
         let x = r.vec3s(header.points)?;
         let mut triad = Vec::with_capacity(header.points);
         for _ in 0..header.points {
@@ -155,6 +160,111 @@ impl Checkpoint {
             trails,
         })
     }
+}
+
+/// A checkpoint is input like a scene: its header is checked before
+/// anything it sizes is allocated, so a crafted or foreign file is refused
+/// with the reason instead of exhausting memory or running backwards.
+fn check_header(h: &Header, data_bytes: usize) -> Result<()> {
+    h.scene
+        .validate()
+        .map_err(|p| anyhow::anyhow!("its scene is invalid: {}", p.join("; ")))?;
+    let s = &h.scene;
+    ensure!(
+        h.cells == s.domain.cells,
+        "header says {} cells per side but its scene has domain.cells = {}",
+        h.cells,
+        s.domain.cells
+    );
+    ensure!(
+        h.points == s.rod[0].points,
+        "header says {} rod points but its scene has {}",
+        h.points,
+        s.rod[0].points
+    );
+    ensure!(
+        h.tracers == s.output.tracers,
+        "header says {} tracers but its scene has output.tracers = {}",
+        h.tracers,
+        s.output.tracers
+    );
+    if !h.scene_hash.is_empty() {
+        ensure!(
+            h.scene_hash == scene_hash(s),
+            "its scene does not match the scene hash it records"
+        );
+    }
+    let word = match h.precision {
+        Precision::F32 => 4u128,
+        Precision::F64 => 8,
+    };
+    // Everything but the trails, whose lengths are read as they come.
+    let fixed = (h.points as u128) * 12 * 8
+        + 3 * (h.cells as u128).pow(3) * word
+        + (h.tracers as u128) * (3 * 8 + 4);
+    ensure!(
+        fixed <= data_bytes as u128,
+        "header promises {fixed} bytes of data ({}³ cells, {} points, {} tracers) but the file holds {data_bytes}",
+        h.cells,
+        h.points,
+        h.tracers
+    );
+    Ok(())
+}
+
+/// A stable hash (FNV-1a, 64 bit) of a scene's canonical form: the
+/// resolved scene as JSON, keys in declaration order.
+pub fn scene_hash(scene: &Scene) -> String {
+    let json = serde_json::to_vec(&scene.resolved()).expect("a scene serialises");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in json {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The keys whose values differ between two scenes, as `key: a → b`.
+pub fn scene_differences(a: &Scene, b: &Scene) -> Vec<String> {
+    fn walk(prefix: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        use serde_json::Value::{Array, Object};
+        match (a, b) {
+            (Object(x), Object(y)) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.dedup();
+                for k in keys {
+                    let null = serde_json::Value::Null;
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    walk(
+                        &key,
+                        x.get(k).unwrap_or(&null),
+                        y.get(k).unwrap_or(&null),
+                        out,
+                    );
+                }
+            }
+            (Array(x), Array(y)) if x.len() == y.len() && x.iter().any(|v| v.is_object()) => {
+                for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                    walk(&format!("{prefix}[{i}]"), p, q, out);
+                }
+            }
+            _ if a != b => out.push(format!("{prefix}: {a} → {b}")),
+            _ => {}
+        }
+    }
+    let (Ok(x), Ok(y)) = (
+        serde_json::to_value(a.resolved()),
+        serde_json::to_value(b.resolved()),
+    ) else {
+        return vec!["the scenes cannot be compared".into()];
+    };
+    let mut out = Vec::new();
+    walk("", &x, &y, &mut out);
+    out
 }
 
 struct Reader<'a> {

@@ -87,6 +87,9 @@ pub struct RunInfo {
     pub scene: Scene,
     pub backend_kind: BackendKind,
     pub backend: String,
+    /// The precision of the run's fluid fields (checkpoints must match it).
+    #[serde(default)]
+    pub precision: Option<crate::fluid::Precision>,
     /// The GPU adapter the run used (name, driver), when it used one.
     #[serde(default)]
     pub adapter: Option<String>,
@@ -136,6 +139,7 @@ impl RunInfo {
             scene: scene.resolved(),
             backend_kind,
             backend: backend.describe(),
+            precision: Some(backend.precision()),
             adapter: backend.adapter(),
             fft: backend.fft().map(str::to_string),
             started: now(),

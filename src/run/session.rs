@@ -63,6 +63,7 @@ impl Session {
     pub fn resume(dir: &Path, kind: Option<BackendKind>, gpu: &GpuOptions) -> Result<Session> {
         let mut info = run_json::read(dir)?;
         let (ck, mut notes) = checkpoint::read_newest(dir)?;
+        belongs_to(&ck.header, &info, dir)?;
         let kind = kind.unwrap_or(info.backend_kind);
         // Keep the FFT the run started with unless told otherwise: another FFT
         // rounds differently and the continuation would not be bitwise the same.
@@ -87,6 +88,7 @@ impl Session {
         let run_dir = RunDir::existing(dir)?;
         let sim = Simulation::from_checkpoint(ck, fluid)?;
         info.backend = sim.backend.describe();
+        info.precision = Some(sim.backend.precision());
         info.adapter = sim.backend.adapter();
         info.resumed_at.push(step);
         let last_row = diagnostics::last_row_until(&run_dir.join("diagnostics.csv"), step);
@@ -169,6 +171,32 @@ impl Session {
     pub fn run_quietly(&mut self, end_step: u64) -> Outcome {
         self.run(end_step, &AtomicBool::new(false), &mut |_| {})
     }
+}
+
+/// A checkpoint continues only the run it was written by: same scene (so
+/// the same grid, Δt and rods) and, unless the user switches backends, the
+/// same precision. A mismatch is refused, naming what differs.
+fn belongs_to(h: &checkpoint::Header, info: &RunInfo, dir: &Path) -> Result<()> {
+    let diff = checkpoint::scene_differences(&info.scene, &h.scene);
+    if !diff.is_empty() {
+        anyhow::bail!(
+            "the newest checkpoint in {} is not from this run (its run.json): {}; \
+             move the foreign checkpoint away or resume the run it belongs to",
+            dir.display(),
+            diff.join(", ")
+        );
+    }
+    if let Some(p) = info.precision
+        && p != h.precision
+    {
+        anyhow::bail!(
+            "the newest checkpoint in {} holds {:?} fields but this run ran in {:?}: it is from another run",
+            dir.display(),
+            h.precision,
+            p
+        );
+    }
+    Ok(())
 }
 
 /// The backend of a validated scene.

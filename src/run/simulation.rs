@@ -123,6 +123,7 @@ impl Simulation {
             header: Header {
                 step: self.step,
                 scene_key: self.scene_key.clone(),
+                scene_hash: crate::output::checkpoint::scene_hash(&self.scene),
                 scene: self.scene.clone(),
                 precision: self.backend.precision(),
                 cells: self.scene.domain.cells,
