@@ -41,6 +41,8 @@ pub struct BenchReport {
     /// UTC date of the measurement.
     pub date: String,
     pub rows: Vec<BenchRow>,
+    /// Sizes that could not be measured, and why.
+    pub skipped: Vec<(usize, String)>,
 }
 
 /// The benchmark scene at N³: the convergence-study ring (p = 3, ε = 0.1,
@@ -138,10 +140,21 @@ pub fn measure(
     }
     let machine = machine_description();
     let mut rows = Vec::new();
+    let mut skipped = Vec::new();
     for (i, &n) in cells.iter().enumerate() {
         let np = points.get(i).copied().unwrap_or((100 * n / 32).max(8));
         let scene = scene_for(n, np)?;
-        let mut backend = create(kind, &scene, gpu)?;
+        // A size that does not fit the adapter (or that the FFT does not
+        // support) is reported and the other sizes are still measured.
+        let mut backend = match create(kind, &scene, gpu) {
+            Ok(b) => b,
+            Err(e) if cells.len() > 1 => {
+                eprintln!("bench: {n}³ not measured: {e:#}");
+                skipped.push((n, format!("{e:#}")));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let name = backend.describe();
         let profiled = backend.enable_profiling().is_ok();
         let bytes = backend.bytes_per_step();
@@ -198,6 +211,7 @@ pub fn measure(
         machine,
         date: crate::run::info::now()[..10].to_string(),
         rows,
+        skipped,
     })
 }
 
@@ -355,6 +369,9 @@ pub fn markdown(report: &BenchReport, command: &str) -> String {
             let v: Vec<String> = r.phases_ms.iter().map(|(_, v)| format!("{v:.2}")).collect();
             md += &format!("| {}³ | {} |\n", r.cells, v.join(" | "));
         }
+    }
+    for (n, why) in &report.skipped {
+        md += &format!("\n{n}³ was not measured: {why}\n");
     }
     md
 }
