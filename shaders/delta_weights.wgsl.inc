@@ -1,9 +1,8 @@
 // The δ weights of one rod point, shared by spread.wgsl and
-// interpolate.wgsl (WGSL has no includes: the Rust side appends this file
-// to each, and tests/shaders.rs validates the joined source). It uses the
-// including shader's `p` (fields support, h, h_over_c, inv_c) and WG.
-
-const MAX_GROWN: u32 = 34u; // MAX_SUPPORT + 2
+// interpolate.wgsl (WGSL has no includes: src/gpu/shaders.rs appends this
+// file to each, and tests/shaders.rs validates that same joined source). It
+// uses the including shader's `p` (fields support, h, h_over_c, inv_c) and
+// the generated constants WG and MAX_GROWN (delta::MAX_SUPPORT + 2).
 
 var<workgroup> a: array<array<f32, MAX_GROWN>, 3>; // δ weights per axis (0 on the padding nodes)
 var<workgroup> b: array<array<f32, MAX_GROWN>, 3>; // their central difference G0

@@ -8,33 +8,23 @@
 // are `stride` apart. Twiddles come from an f32 table tw[m] = e^{-2πi m/N}
 // built in f64 on the host; this kernel reads it with step tw_step = N/L.
 
-struct Params {
-    len: u32,      // line length L (power of two, 4..=512)
-    batch: u32,    // lines per workgroup; batch * len <= HALF
-    lines: u32,    // number of lines
-    nh: u32,       // N/2 + 1
-    stride: u32,   // element stride along a line
-    outer: u32,    // start offset per unit of l / nh
-    tw_step: u32,  // N / L
-    inverse: u32,  // 0 forward, 1 inverse
-}
-
-const WG: u32 = 64u;
-const HALF: u32 = 1024u;
+// Generated into this source from Rust (src/gpu/stockham.rs): `Params`
+// and the constants WG (threads per workgroup) and HALF (complex values
+// per half of `sh`).
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> tw: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read_write> data: array<vec2<f32>>;
 
-var<workgroup> sh: array<vec2<f32>, 2048>;
+var<workgroup> sh: array<vec2<f32>, 2u * HALF>;
 
-// Appends fft_stages.wgsl.inc (the shared Stockham stages).
+// fft_stages.wgsl.inc (the shared Stockham stages) is appended.
 
 fn address(line: u32, pos: u32) -> u32 {
     return (line % p.nh) + (line / p.nh) * p.outer + pos * p.stride;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let line0 = (wid.x + wid.y * nwg.x) * p.batch;

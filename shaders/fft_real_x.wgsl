@@ -12,19 +12,9 @@
 // so that the unnormalised inverse gives N z_j, i.e. N x. Twiddles come from
 // the f32 table tw[m] = e^{-2πi m/N} built in f64 on the host (tw_step = 2).
 
-struct Params {
-    len: u32,      // M = N/2 (power of two, 4..=256)
-    batch: u32,    // lines per workgroup; batch * len <= HALF
-    lines: u32,    // N²
-    nh: u32,       // N/2 + 1
-    stride: u32,   // unused (layout of FftLines' parameters)
-    outer: u32,    // unused
-    tw_step: u32,  // 2: table index of e^{-2πi u/M} is 2u
-    inverse: u32,  // 0 forward (real -> spec), 1 inverse (spec -> real)
-}
-
-const WG: u32 = 64u;
-const HALF: u32 = 1024u;
+// Generated into this source from Rust (src/gpu/stockham.rs): `Params`
+// and the constants WG (threads per workgroup) and HALF (complex values
+// per half of `sh`).
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> tw: array<vec2<f32>>;
@@ -32,9 +22,9 @@ const HALF: u32 = 1024u;
 @group(0) @binding(2) var<storage, read_write> real: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> spec: array<vec2<f32>>;
 
-var<workgroup> sh: array<vec2<f32>, 2048>;
+var<workgroup> sh: array<vec2<f32>, 2u * HALF>;
 
-// Appends fft_stages.wgsl.inc (the shared Stockham stages).
+// fft_stages.wgsl.inc (the shared Stockham stages) is appended.
 
 fn conj(v: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(v.x, -v.y);
@@ -45,7 +35,7 @@ fn times_i(v: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(-v.y, v.x);
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let line0 = (wid.x + wid.y * nwg.x) * p.batch;

@@ -1,6 +1,6 @@
 // Stockham stages shared by fft_lines.wgsl and fft_real_x.wgsl (WGSL has
-// no includes: the Rust side appends this file to each of them, and
-// tests/shaders.rs validates the joined source). It uses what the
+// no includes: src/gpu/shaders.rs appends this file to each of them, and
+// tests/shaders.rs validates that same joined source). It uses what the
 // including shader declares: `p` with fields len, batch and inverse, the
 // twiddle table `tw`, the workgroup array `sh` and the constants WG, HALF.
 

@@ -6,31 +6,9 @@
 // so no curl field is stored. Per-invocation partial sums are combined by a
 // fixed tree in workgroup memory: deterministic, no atomics.
 
-struct Params {
-    n: u32,
-    support: u32,
-    _pad0: u32,
-    _pad1: u32,
-    h: f32,
-    inv_c: f32,
-    h_over_c: f32,
-    h3: f32,
-}
-
-struct Point {
-    first: vec4<u32>,
-    frac: vec4<f32>,
-    force: vec4<f32>,
-    torque: vec4<f32>,
-}
-
-struct Rod {
-    scale: f32,
-    inv_scale: f32,
-    points: u32,
-    _pad: u32,
-    pts: array<Point>,
-}
+// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// (CouplingParams), `Point` (GpuPoint), `RodHeader`, `Rod` (header, then
+// the points), and the constants WG and MAX_GROWN.
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> rod: Rod;
@@ -39,19 +17,17 @@ struct Rod {
 @group(0) @binding(4) var<storage, read> u2: array<f32>;
 @group(0) @binding(5) var<storage, read_write> out: array<vec4<f32>>; // U_k at 2k, W_k at 2k+1
 
-const WG: u32 = 64u;
-
 var<workgroup> su: array<vec3<f32>, WG>;
 var<workgroup> sw: array<vec3<f32>, WG>;
 
-// Appends delta_weights.wgsl.inc (φ and the weight tables a, b).
+// delta_weights.wgsl.inc (φ and the weight tables a, b) is appended.
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = wid.x + wid.y * nwg.x;
-    let live = k < rod.points;
-    let pt = rod.pts[min(k, rod.points - 1u)];
+    let live = k < rod.head.points;
+    let pt = rod.pts[min(k, rod.head.points - 1u)];
     fill_weights(pt.frac, lid);
     let grown = p.support + 2u;
     workgroupBarrier();

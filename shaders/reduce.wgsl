@@ -3,12 +3,8 @@
 // fixed tree, writing (Σ|u|², max|u|²) for its share; the host finishes the
 // few partials in f64. Deterministic: no atomics, fixed order.
 
-struct Params {
-    cells: u32, // N³
-    groups: u32,
-    _pad0: u32,
-    _pad1: u32,
-}
+// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// (ReduceParams) and WG.
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> u0: array<f32>;
@@ -16,10 +12,9 @@ struct Params {
 @group(0) @binding(3) var<storage, read> u2: array<f32>;
 @group(0) @binding(4) var<storage, read_write> partial: array<vec2<f32>>;
 
-const WG: u32 = 256u;
 var<workgroup> acc: array<vec2<f32>, WG>;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     var sum = 0.0;
     var mx = 0.0;

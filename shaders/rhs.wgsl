@@ -5,24 +5,9 @@
 // the spread kernel; r overwrites them in place (as f32 bits) so the FFT
 // reads it from the same buffers and no separate r field is stored.
 
-struct Params {
-    n: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-    rho_over_dt: f32,
-    rho: f32,
-    inv_h: f32,
-    _pad3: f32,
-}
-
-// The per-step rod header written by the host; only its scale is read here.
-struct RodHeader {
-    scale: f32,
-    inv_scale: f32, // 1 / fixed-point scale of f_b
-    points: u32,
-    _pad: u32,
-}
+// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// (RhsParams), `RodHeader` (only its inv_scale, 1 / the fixed-point scale
+// of f_b, is read here) and WG.
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(7) var<storage, read> rod: RodHeader;
@@ -49,11 +34,11 @@ fn upwind(ua: f32, c: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, inv_h: f32) -> ve
     return vec3<f32>(0.0);
 }
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let n = p.n;
-    let idx = (wid.x + wid.y * nwg.x) * 256u + lid;
+    let idx = (wid.x + wid.y * nwg.x) * WG + lid;
     if idx >= n * n * n {
         return;
     }

@@ -5,16 +5,8 @@
 // The 1/N³ of the unnormalised inverse FFT is folded into the factor.
 // g and λ per axis come from f64 tables on the host.
 
-struct Params {
-    n: u32,
-    nh: u32, // N/2 + 1
-    _pad0: u32,
-    _pad1: u32,
-    rho_over_dt: f32,
-    mu: f32,
-    inv_n3: f32,
-    _pad2: f32,
-}
+// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// (SolveParams) and WG.
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> g: array<f32>;   // g(m) = sin(2πm/N)/h, 0 where 2m ∈ {0, N}
@@ -23,7 +15,7 @@ struct Params {
 @group(0) @binding(4) var<storage, read_write> s1: array<vec2<f32>>;
 @group(0) @binding(5) var<storage, read_write> s2: array<vec2<f32>>;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let n = p.n;

@@ -8,37 +8,9 @@
 // which commute exactly. The host picks `scale` from a rigorous bound on
 // any partial sum, so no sum can overflow.
 
-// Fixed for the run.
-struct Params {
-    n: u32,          // grid points per direction
-    support: u32,    // δ support S = 4c/h nodes per direction
-    _pad0: u32,
-    _pad1: u32,
-    h: f32,
-    inv_c: f32,      // 1/c
-    h_over_c: f32,
-    _unused: f32,
-}
-
-// Per point: first node of the δ support (wrapped into 0..N), the offset
-// t0 = X/h - first in grid units (computed in f64 on the host, so weights
-// do not lose precision far from the origin), the loads -f (with Δs in w)
-// and -n.
-struct Point {
-    first: vec4<u32>,
-    frac: vec4<f32>,
-    force: vec4<f32>,
-    torque: vec4<f32>,
-}
-
-// Uploaded every step, in one write: the fixed-point scale and the points.
-struct Rod {
-    scale: f32,      // fixed-point units per unit of f_b
-    inv_scale: f32,
-    points: u32,
-    _pad: u32,
-    pts: array<Point>,
-}
+// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// (CouplingParams), `Point` (GpuPoint), `RodHeader`, `Rod` (header, then
+// the points), and the constants WG and MAX_GROWN.
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> rod: Rod;
@@ -46,17 +18,15 @@ struct Rod {
 @group(0) @binding(3) var<storage, read_write> fb1: array<atomic<i32>>;
 @group(0) @binding(4) var<storage, read_write> fb2: array<atomic<i32>>;
 
-const WG: u32 = 64u;
+// delta_weights.wgsl.inc (φ and the weight tables a, b) is appended.
 
-// Appends delta_weights.wgsl.inc (φ and the weight tables a, b).
-
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
         @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = wid.x + wid.y * nwg.x;
     // Uniform control flow: every invocation of the group shares k.
-    let live = k < rod.points;
-    let pt = rod.pts[min(k, rod.points - 1u)];
+    let live = k < rod.head.points;
+    let pt = rod.pts[min(k, rod.head.points - 1u)];
     fill_weights(pt.frac, lid);
     let grown = p.support + 2u;
     workgroupBarrier();
@@ -82,7 +52,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         let iy = (pt.first.y + n + ty - 1u) % n;
         let iz = (pt.first.z + n + tz - 1u) % n;
         let idx = ix + n * (iy + n * iz);
-        let fixed = vec3<i32>(round(v * rod.scale));
+        let fixed = vec3<i32>(round(v * rod.head.scale));
         if fixed.x != 0 { atomicAdd(&fb0[idx], fixed.x); }
         if fixed.y != 0 { atomicAdd(&fb1[idx], fixed.y); }
         if fixed.z != 0 { atomicAdd(&fb2[idx], fixed.z); }

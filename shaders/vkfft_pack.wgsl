@@ -10,13 +10,13 @@
 @group(0) @binding(0) var<storage, read_write> real: array<f32>;
 @group(0) @binding(1) var<storage, read_write> cplx: array<vec2<f32>>;
 
-const WG: u32 = 256u;
+// WG is generated into this source from Rust (vkfft::PACK_WG).
 
 fn linear(gid: vec3<u32>, groups: vec3<u32>) -> u32 {
     return gid.x + gid.y * groups.x * WG;
 }
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = linear(gid, groups);
     if (i < arrayLength(&real)) {
@@ -24,7 +24,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     }
 }
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(WG)
 fn unpack(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = linear(gid, groups);
     if (i < arrayLength(&real)) {

@@ -1,84 +1,195 @@
-//! Every WGSL file parses and validates with naga; needs no adapter, so a
-//! broken shader fails here before any GPU test runs. Compute kernels must
-//! have a compute entry point `main`; the renderer's shaders (`render_*.wgsl`)
-//! must instead have a vertex and a fragment entry point.
+//! Every shader parses and validates with naga, checked on exactly the
+//! source the library compiles (`ibrod::gpu::shaders`): the generated
+//! declarations, the file and its appended parts. Needs no adapter, so a
+//! broken shader fails here before any GPU test runs. Beyond validity, the
+//! Rust side and the WGSL must agree on every binding (name, index, access)
+//! and on the layout of every struct the host writes into a buffer.
 
+use ibrod::gpu::shaders::{Access, SHADERS, Shader};
+use std::collections::BTreeSet;
 use std::path::Path;
 
-#[test]
-fn every_wgsl_file_validates() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    let mut checked = Vec::new();
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("wgsl") {
-            continue;
-        }
-        let mut src = std::fs::read_to_string(&path).unwrap();
-        // WGSL has no includes: a kernel that names a shared part with
-        // "// Appends NAME.wgsl.inc" is compiled joined with it, so validate
-        // exactly that.
-        for line in src.clone().lines() {
-            if let Some(part) = line
-                .strip_prefix("// Appends ")
-                .and_then(|r| r.split_whitespace().next())
+fn parse(what: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{what} does not parse:\n{}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{what} does not validate:\n{}", e.emit_to_string(src)));
+    module
+}
+
+fn shaders_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders")
+}
+
+/// Names in `shaders/` ending in `suffix`.
+fn files_ending(suffix: &str) -> BTreeSet<String> {
+    std::fs::read_dir(shaders_dir())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(suffix))
+        .collect()
+}
+
+/// (binding, name, access) of every resource naga reflects from the
+/// module's globals, in binding order.
+fn reflected(s: &Shader, module: &naga::Module) -> Vec<(u32, String, Access)> {
+    let mut out = Vec::new();
+    for (_, g) in module.global_variables.iter() {
+        let Some(b) = &g.binding else { continue };
+        assert_eq!(b.group, 0, "{}: only group 0 is bound", s.file);
+        let access = match g.space {
+            naga::AddressSpace::Uniform => Access::Uniform,
+            naga::AddressSpace::Storage { access }
+                if access.contains(naga::StorageAccess::STORE) =>
             {
-                src.push_str(
-                    &std::fs::read_to_string(dir.join(part))
-                        .unwrap_or_else(|e| panic!("{}: {part}: {e}", path.display())),
-                );
+                Access::ReadWrite
             }
-        }
-        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {
-            panic!(
-                "{} does not parse:\n{}",
-                path.display(),
-                e.emit_to_string(&src)
-            )
-        });
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::empty(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| {
-            panic!(
-                "{} does not validate:\n{}",
-                path.display(),
-                e.emit_to_string(&src)
-            )
-        });
-        let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let has = |stage: naga::ShaderStage| module.entry_points.iter().any(|ep| ep.stage == stage);
-        if name.starts_with("render_") {
-            assert!(
-                has(naga::ShaderStage::Vertex) && has(naga::ShaderStage::Fragment),
-                "{} is a render shader without both a vertex and a fragment entry point",
-                path.display()
-            );
-        } else {
+            naga::AddressSpace::Storage { .. } => Access::Read,
+            other => panic!("{}: binding {} in {other:?}", s.file, b.binding),
+        };
+        let name = g.name.clone().expect("bound globals are named");
+        out.push((b.binding, name, access));
+    }
+    out.sort_by_key(|s| s.0);
+    out
+}
+
+#[test]
+fn every_compute_shader_validates_as_the_library_assembles_it() {
+    for s in SHADERS {
+        let src = ibrod::gpu::shaders::source(s.name).unwrap();
+        let module = parse(s.file, &src);
+        for ep in s.entry_points {
             assert!(
                 module
                     .entry_points
                     .iter()
-                    .any(|ep| ep.name == "main" && ep.stage == naga::ShaderStage::Compute),
-                "{} has no compute entry point `main`",
-                path.display()
+                    .any(|e| e.name == *ep && e.stage == naga::ShaderStage::Compute),
+                "{} has no compute entry point `{ep}`",
+                s.file
             );
         }
-        checked.push(name);
     }
-    checked.sort();
-    for k in [
-        "interpolate.wgsl",
-        "rhs.wgsl",
-        "solve.wgsl",
-        "spread.wgsl",
-        "render_scene.wgsl",
-    ] {
+}
+
+#[test]
+fn rust_bindings_match_the_wgsl_globals() {
+    for s in SHADERS {
+        let module = parse(s.file, &s.source());
+        let mut declared: Vec<(u32, String, Access)> = s
+            .bindings
+            .iter()
+            .map(|b| (b.binding, b.name.to_string(), b.access))
+            .collect();
+        declared.sort_by_key(|s| s.0);
+        assert_eq!(
+            reflected(s, &module),
+            declared,
+            "{}: the WGSL bindings (left) differ from the Rust binding type (right)",
+            s.file
+        );
+    }
+}
+
+#[test]
+fn generated_structs_have_the_rust_layout() {
+    let mut checked = BTreeSet::new();
+    for s in SHADERS {
+        let module = parse(s.file, &s.source());
+        for l in s.structs {
+            let (span, members) = module
+                .types
+                .iter()
+                .find_map(|(_, t)| match &t.inner {
+                    naga::TypeInner::Struct { members, span }
+                        if t.name.as_deref() == Some(l.wgsl) =>
+                    {
+                        Some((*span, members))
+                    }
+                    _ => None,
+                })
+                .unwrap_or_else(|| panic!("{}: struct {} not found", s.file, l.wgsl));
+            let got: Vec<(String, usize)> = members
+                .iter()
+                .map(|m| (m.name.clone().unwrap(), m.offset as usize))
+                .collect();
+            let want: Vec<(String, usize)> = l
+                .fields
+                .iter()
+                .map(|f| (f.name.to_string(), f.offset))
+                .collect();
+            assert_eq!(
+                got, want,
+                "{}: struct {} members and WGSL offsets (left) differ from Rust's (right)",
+                s.file, l.wgsl
+            );
+            if let Some(size) = l.size {
+                assert_eq!(
+                    span as usize, size,
+                    "{}: struct {} is {span} bytes in WGSL, {size} in Rust",
+                    s.file, l.wgsl
+                );
+            }
+            checked.insert(l.wgsl);
+        }
+    }
+    // The structs the issue names, at least, are among those checked.
+    for name in ["RodHeader", "Point", "Rod", "Params"] {
+        assert!(checked.contains(name), "{name} not checked: {checked:?}");
+    }
+}
+
+#[test]
+fn every_file_in_shaders_is_registered_or_rendered() {
+    // A kernel file missing from the registry would never be validated
+    // here (nor compiled by the library).
+    let registered: BTreeSet<String> = SHADERS.iter().map(|s| s.file.to_string()).collect();
+    let compute: BTreeSet<String> = files_ending(".wgsl")
+        .into_iter()
+        .filter(|n| !n.starts_with("render_"))
+        .collect();
+    assert_eq!(compute, registered, "shaders/*.wgsl vs the registry");
+    let parts: BTreeSet<String> = SHADERS
+        .iter()
+        .flat_map(|s| s.parts.iter().map(|(n, _)| n.to_string()))
+        .collect();
+    assert_eq!(
+        files_ending(".wgsl.inc"),
+        parts,
+        "shaders/*.wgsl.inc vs the parts the registry appends"
+    );
+    for k in ["interpolate", "rhs", "solve", "spread", "reduce"] {
+        assert!(ibrod::gpu::shaders::source(k).is_ok(), "{k} missing");
+    }
+    let err = ibrod::gpu::shaders::source("nonesuch")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("nonesuch") && err.contains("spread"), "{err}");
+}
+
+#[test]
+fn render_shaders_validate() {
+    // The renderer's shaders have no parts: validated from the file, which
+    // src/render includes as it is.
+    let render: Vec<String> = files_ending(".wgsl")
+        .into_iter()
+        .filter(|n| n.starts_with("render_"))
+        .collect();
+    assert!(
+        render.iter().any(|n| n == "render_scene.wgsl"),
+        "{render:?}"
+    );
+    for name in render {
+        let src = std::fs::read_to_string(shaders_dir().join(&name)).unwrap();
+        let module = parse(&name, &src);
+        let has = |stage: naga::ShaderStage| module.entry_points.iter().any(|ep| ep.stage == stage);
         assert!(
-            checked.iter().any(|c| c == k),
-            "{k} missing from {checked:?}"
+            has(naga::ShaderStage::Vertex) && has(naga::ShaderStage::Fragment),
+            "{name} is a render shader without both a vertex and a fragment entry point"
         );
     }
 }

@@ -1,10 +1,20 @@
-//! One small Rust type per WGSL kernel in `shaders/`: the pipeline, its
-//! bind group over the backend's buffers, and how it is dispatched.
+//! The fluid kernels in `shaders/`: for each, its parameters (a struct
+//! generated into the WGSL), its bindings (a Rust type naming every WGSL
+//! binding), the pipeline and bind group over the backend's buffers, and how
+//! it is dispatched. Sources come from `super::shaders`.
 
 use super::context::GpuContext;
+use super::shaders::{self, Field, Layout, bindings, wgsl_struct};
 use anyhow::Result;
-use bytemuck::{Pod, Zeroable};
+use bytemuck::Pod;
 use wgpu::util::DeviceExt;
+
+/// Threads per workgroup of spread.wgsl and interpolate.wgsl (one
+/// workgroup per rod point).
+pub const POINT_WORKGROUP: u32 = 64;
+/// Threads per workgroup of rhs.wgsl, solve.wgsl and reduce.wgsl (one
+/// invocation per node or mode).
+pub const CELL_WORKGROUP: u32 = 256;
 
 /// The device buffers of one fluid grid and its rod points.
 pub struct GridBuffers {
@@ -23,29 +33,52 @@ pub struct GridBuffers {
     pub capacity: usize,
 }
 
-/// Header of the per-step rod upload (matches `Rod` in the shaders).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct RodHeader {
-    pub scale: f32,
-    pub inv_scale: f32,
-    pub points: u32,
-    pub _pad: u32,
+wgsl_struct! {
+    /// Header of the per-step rod upload (`RodHeader` in the shaders; the
+    /// head of `Rod`).
+    pub struct RodHeader as RodHeader {
+        /// Fixed-point units per unit of f_b.
+        pub scale: f32,
+        pub inv_scale: f32,
+        pub points: u32,
+        pub _pad: u32,
+    }
 }
 
-/// One rod point as the kernels read it (matches `Point` in the shaders).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuPoint {
-    /// First node of the δ support, wrapped into 0..N.
-    pub first: [u32; 4],
-    /// X/h − first per axis, from f64 on the host.
-    pub frac: [f32; 4],
-    /// −f_k (xyz) and Δs (w).
-    pub force: [f32; 4],
-    /// −n_k.
-    pub torque: [f32; 4],
+wgsl_struct! {
+    /// One rod point as the kernels read it (`Point` in the shaders).
+    pub struct GpuPoint as Point {
+        /// First node of the δ support, wrapped into 0..N.
+        pub first: [u32; 4],
+        /// t0 = X/h − first per axis, from f64 on the host (so weights do
+        /// not lose precision far from the origin).
+        pub frac: [f32; 4],
+        /// −f_k (xyz) and Δs (w).
+        pub force: [f32; 4],
+        /// −n_k.
+        pub torque: [f32; 4],
+    }
 }
+
+/// The whole per-step rod upload as spread.wgsl and interpolate.wgsl bind
+/// it: the header, then the points from byte `size_of::<RodHeader>()` on
+/// (as [`rod_bytes`] and the host's packing assume).
+pub const ROD: Layout = Layout {
+    wgsl: "Rod",
+    fields: &[
+        Field {
+            name: "head",
+            wgsl: "RodHeader",
+            offset: 0,
+        },
+        Field {
+            name: "pts",
+            wgsl: "array<Point>",
+            offset: std::mem::size_of::<RodHeader>(),
+        },
+    ],
+    size: None,
+};
 
 pub const STORAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
     .union(wgpu::BufferUsages::COPY_SRC)
@@ -118,27 +151,6 @@ fn uniform<T: Pod>(ctx: &GpuContext, label: &str, v: &T) -> wgpu::Buffer {
         })
 }
 
-fn bind(
-    ctx: &GpuContext,
-    label: &str,
-    pipeline: &wgpu::ComputePipeline,
-    buffers: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &entries,
-    })
-}
-
 /// A compiled kernel with its bind group and grid of workgroups.
 pub struct Kernel {
     pub label: &'static str,
@@ -157,36 +169,60 @@ impl Kernel {
     }
 }
 
-/// Static parameters shared by spread.wgsl and interpolate.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-struct CouplingParams {
-    n: u32,
-    support: u32,
-    _pad0: u32,
-    _pad1: u32,
-    h: f32,
-    inv_c: f32,
-    h_over_c: f32,
-    /// spread: unused (Δs travels per point); interpolate: h³.
-    last: f32,
+wgsl_struct! {
+    /// Static parameters shared by spread.wgsl and interpolate.wgsl (`Params`).
+    pub struct CouplingParams as Params {
+        /// Grid points per direction.
+        pub n: u32,
+        /// δ support S = 4c/h nodes per direction.
+        pub support: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub h: f32,
+        /// 1/c.
+        pub inv_c: f32,
+        pub h_over_c: f32,
+        /// interpolate: h³; spread: unused (Δs travels per point).
+        pub h3: f32,
+    }
+}
+
+bindings! {
+    /// spread.wgsl's bindings.
+    pub struct SpreadBindings {
+        p: Uniform = 0,
+        rod: Read = 1,
+        fb0: ReadWrite = 2,
+        fb1: ReadWrite = 3,
+        fb2: ReadWrite = 4,
+    }
+}
+
+bindings! {
+    /// interpolate.wgsl's bindings.
+    pub struct InterpolateBindings {
+        p: Uniform = 0,
+        rod: Read = 1,
+        u0: Read = 2,
+        u1: Read = 3,
+        u2: Read = 4,
+        out: ReadWrite = 5,
+    }
 }
 
 /// One workgroup per rod point over its grown δ support: what spreading and
-/// interpolation have in common.
+/// interpolation have in common. `bind` makes the bind group given the
+/// pipeline and the uniform parameters.
 fn per_point(
     ctx: &GpuContext,
     label: &'static str,
-    source: &str,
     params: CouplingParams,
-    buffers: &[&wgpu::Buffer],
+    bind: impl FnOnce(&wgpu::ComputePipeline, &wgpu::Buffer) -> wgpu::BindGroup,
     points: usize,
 ) -> Result<Kernel> {
-    let pipeline = ctx.pipeline(label, source)?;
+    let pipeline = shaders::pipeline(ctx, shaders::shader_named(label)?)?;
     let params = uniform(ctx, label, &params);
-    let mut all = vec![&params];
-    all.extend_from_slice(buffers);
-    let bind_group = bind(ctx, label, &pipeline, &all);
+    let bind_group = bind(&pipeline, &params);
     let groups = fold(
         points as u32,
         ctx.limits.max_compute_workgroups_per_dimension,
@@ -200,14 +236,14 @@ fn per_point(
     })
 }
 
-fn coupling_params(b: &GridBuffers, h: f64, c: f64, support: usize, last: f32) -> CouplingParams {
+fn coupling_params(b: &GridBuffers, h: f64, c: f64, support: usize, h3: f32) -> CouplingParams {
     CouplingParams {
         n: b.n as u32,
         support: support as u32,
         h: h as f32,
         inv_c: (1.0 / c) as f32,
         h_over_c: (h / c) as f32,
-        last,
+        h3,
         ..Default::default()
     }
 }
@@ -221,19 +257,18 @@ pub fn spread(
     support: usize,
     points: usize,
 ) -> Result<Kernel> {
-    let source = concat!(
-        include_str!("../../shaders/spread.wgsl"),
-        include_str!("../../shaders/delta_weights.wgsl.inc")
-    );
     let params = coupling_params(b, h, c, support, 0.0);
-    per_point(
-        ctx,
-        "spread",
-        source,
-        params,
-        &[&b.rod, &b.f[0], &b.f[1], &b.f[2]],
-        points,
-    )
+    let bind = |pipeline: &wgpu::ComputePipeline, p: &wgpu::Buffer| {
+        SpreadBindings {
+            p: p.as_entire_binding(),
+            rod: b.rod.as_entire_binding(),
+            fb0: b.f[0].as_entire_binding(),
+            fb1: b.f[1].as_entire_binding(),
+            fb2: b.f[2].as_entire_binding(),
+        }
+        .bind_group(&ctx.device, "spread", pipeline)
+    };
+    per_point(ctx, "spread", params, bind, points)
 }
 
 /// interpolate.wgsl: U and W at every point (59)-(60).
@@ -245,35 +280,53 @@ pub fn interpolate(
     support: usize,
     points: usize,
 ) -> Result<Kernel> {
-    let source = concat!(
-        include_str!("../../shaders/interpolate.wgsl"),
-        include_str!("../../shaders/delta_weights.wgsl.inc")
-    );
     let params = coupling_params(b, h, c, support, (h * h * h) as f32);
-    per_point(
-        ctx,
-        "interpolate",
-        source,
-        params,
-        &[&b.rod, &b.u[0], &b.u[1], &b.u[2], &b.out],
-        points,
-    )
+    let bind = |pipeline: &wgpu::ComputePipeline, p: &wgpu::Buffer| {
+        InterpolateBindings {
+            p: p.as_entire_binding(),
+            rod: b.rod.as_entire_binding(),
+            u0: b.u[0].as_entire_binding(),
+            u1: b.u[1].as_entire_binding(),
+            u2: b.u[2].as_entire_binding(),
+            out: b.out.as_entire_binding(),
+        }
+        .bind_group(&ctx.device, "interpolate", pipeline)
+    };
+    per_point(ctx, "interpolate", params, bind, points)
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-struct RhsParams {
-    n: u32,
-    _pad: [u32; 3],
-    rho_over_dt: f32,
-    rho: f32,
-    inv_h: f32,
-    _pad3: f32,
+wgsl_struct! {
+    /// rhs.wgsl's `Params`.
+    pub struct RhsParams as Params {
+        pub n: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
+        pub rho_over_dt: f32,
+        pub rho: f32,
+        pub inv_h: f32,
+        pub _pad3: f32,
+    }
+}
+
+bindings! {
+    /// rhs.wgsl's bindings: uⁿ, f_b (overwritten by r), and the rod header
+    /// for the fixed-point scale.
+    pub struct RhsBindings {
+        p: Uniform = 0,
+        u0: Read = 1,
+        u1: Read = 2,
+        u2: Read = 3,
+        f0: ReadWrite = 4,
+        f1: ReadWrite = 5,
+        f2: ReadWrite = 6,
+        rod: Read = 7,
+    }
 }
 
 /// rhs.wgsl: r = (ρ/Δt) u − ρ (u·∇±) u + f_b, in place over f_b (57).
 pub fn rhs(ctx: &GpuContext, b: &GridBuffers, h: f64, density: f64, dt: f64) -> Result<Kernel> {
-    let pipeline = ctx.pipeline("rhs", include_str!("../../shaders/rhs.wgsl"))?;
+    let pipeline = shaders::pipeline(ctx, shaders::shader_named("rhs")?)?;
     let p = RhsParams {
         n: b.n as u32,
         rho_over_dt: (density / dt) as f32,
@@ -282,17 +335,20 @@ pub fn rhs(ctx: &GpuContext, b: &GridBuffers, h: f64, density: f64, dt: f64) -> 
         ..Default::default()
     };
     let params = uniform(ctx, "rhs.params", &p);
-    let bind_group = bind(
-        ctx,
-        "rhs",
-        &pipeline,
-        &[
-            &params, &b.u[0], &b.u[1], &b.u[2], &b.f[0], &b.f[1], &b.f[2], &b.rod,
-        ],
-    );
+    let bind_group = RhsBindings {
+        p: params.as_entire_binding(),
+        u0: b.u[0].as_entire_binding(),
+        u1: b.u[1].as_entire_binding(),
+        u2: b.u[2].as_entire_binding(),
+        f0: b.f[0].as_entire_binding(),
+        f1: b.f[1].as_entire_binding(),
+        f2: b.f[2].as_entire_binding(),
+        rod: b.rod.as_entire_binding(),
+    }
+    .bind_group(&ctx.device, "rhs", &pipeline);
     let cells = (b.n * b.n * b.n) as u32;
     let groups = fold(
-        cells.div_ceil(256),
+        cells.div_ceil(CELL_WORKGROUP),
         ctx.limits.max_compute_workgroups_per_dimension,
     );
     Ok(Kernel {
@@ -304,16 +360,31 @@ pub fn rhs(ctx: &GpuContext, b: &GridBuffers, h: f64, density: f64, dt: f64) -> 
     })
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-struct SolveParams {
-    n: u32,
-    nh: u32,
-    _pad: [u32; 2],
-    rho_over_dt: f32,
-    mu: f32,
-    inv_n3: f32,
-    _pad2: f32,
+wgsl_struct! {
+    /// solve.wgsl's `Params`.
+    pub struct SolveParams as Params {
+        pub n: u32,
+        /// N/2 + 1.
+        pub nh: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub rho_over_dt: f32,
+        pub mu: f32,
+        pub inv_n3: f32,
+        pub _pad2: f32,
+    }
+}
+
+bindings! {
+    /// solve.wgsl's bindings: the symbol tables and the three half spectra.
+    pub struct SolveBindings {
+        p: Uniform = 0,
+        g: Read = 1,
+        lam: Read = 2,
+        s0: ReadWrite = 3,
+        s1: ReadWrite = 4,
+        s2: ReadWrite = 5,
+    }
 }
 
 /// solve.wgsl: Helmholtz solve and projection per mode (DESIGN.md §1). Owns
@@ -332,7 +403,7 @@ pub fn solve(
     dt: f64,
 ) -> Result<Solve> {
     let n = b.n;
-    let pipeline = ctx.pipeline("solve", include_str!("../../shaders/solve.wgsl"))?;
+    let pipeline = shaders::pipeline(ctx, shaders::shader_named("solve")?)?;
     let (g, lam) = crate::fluid::spectral::symbols(&crate::fluid::Grid::new(n, h * n as f64));
     let g32: Vec<f32> = g.iter().map(|&v| v as f32).collect();
     let l32: Vec<f32> = lam.iter().map(|&v| v as f32).collect();
@@ -355,15 +426,18 @@ pub fn solve(
         ..Default::default()
     };
     let params = uniform(ctx, "solve.params", &p);
-    let bind_group = bind(
-        ctx,
-        "solve",
-        &pipeline,
-        &[&params, &tg, &tl, &b.spec[0], &b.spec[1], &b.spec[2]],
-    );
+    let bind_group = SolveBindings {
+        p: params.as_entire_binding(),
+        g: tg.as_entire_binding(),
+        lam: tl.as_entire_binding(),
+        s0: b.spec[0].as_entire_binding(),
+        s1: b.spec[1].as_entire_binding(),
+        s2: b.spec[2].as_entire_binding(),
+    }
+    .bind_group(&ctx.device, "solve", &pipeline);
     let modes = ((n / 2 + 1) * n * n) as u32;
     let groups = fold(
-        modes.div_ceil(256),
+        modes.div_ceil(CELL_WORKGROUP),
         ctx.limits.max_compute_workgroups_per_dimension,
     );
     Ok(Solve {
@@ -378,12 +452,26 @@ pub fn solve(
     })
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-struct ReduceParams {
-    cells: u32,
-    groups: u32,
-    _pad: [u32; 2],
+wgsl_struct! {
+    /// reduce.wgsl's `Params`.
+    pub struct ReduceParams as Params {
+        /// N³.
+        pub cells: u32,
+        pub groups: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+    }
+}
+
+bindings! {
+    /// reduce.wgsl's bindings: uⁿ and the per-workgroup partials.
+    pub struct ReduceBindings {
+        p: Uniform = 0,
+        u0: Read = 1,
+        u1: Read = 2,
+        u2: Read = 3,
+        partial: ReadWrite = 4,
+    }
 }
 
 /// reduce.wgsl: partial Σ|u|² and max|u|² for diagnostics.
@@ -394,14 +482,14 @@ pub struct Reduce {
 }
 
 pub fn reduce(ctx: &GpuContext, b: &GridBuffers) -> Result<Reduce> {
-    let pipeline = ctx.pipeline("reduce", include_str!("../../shaders/reduce.wgsl"))?;
+    let pipeline = shaders::pipeline(ctx, shaders::shader_named("reduce")?)?;
     let cells = (b.n * b.n * b.n) as u32;
     // Enough groups to fill a large GPU, few enough to read back in one go.
-    let groups = cells.div_ceil(256).clamp(1, 1024);
+    let groups = cells.div_ceil(CELL_WORKGROUP).clamp(1, 1024);
     let p = ReduceParams {
         cells,
         groups,
-        _pad: [0; 2],
+        ..Default::default()
     };
     let params = uniform(ctx, "reduce.params", &p);
     let partial = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -410,12 +498,14 @@ pub fn reduce(ctx: &GpuContext, b: &GridBuffers) -> Result<Reduce> {
         usage: STORAGE,
         mapped_at_creation: false,
     });
-    let bind_group = bind(
-        ctx,
-        "reduce",
-        &pipeline,
-        &[&params, &b.u[0], &b.u[1], &b.u[2], &partial],
-    );
+    let bind_group = ReduceBindings {
+        p: params.as_entire_binding(),
+        u0: b.u[0].as_entire_binding(),
+        u1: b.u[1].as_entire_binding(),
+        u2: b.u[2].as_entire_binding(),
+        partial: partial.as_entire_binding(),
+    }
+    .bind_group(&ctx.device, "reduce", &pipeline);
     Ok(Reduce {
         kernel: Kernel {
             label: "reduce",

@@ -6,6 +6,7 @@ pub mod context;
 pub mod fft;
 pub mod fluid;
 pub mod kernels;
+pub mod shaders;
 pub mod stockham;
 pub mod vkfft;
 

@@ -12,28 +12,57 @@
 
 use super::context::GpuContext;
 use super::fft::{FftBuffers, GpuFft, Stamps};
+use super::shaders::{self, bindings, wgsl_struct};
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
 
 /// Threads per workgroup in both kernels (`WG` in the shaders).
-const WORKGROUP: u32 = 64;
+pub const WORKGROUP: u32 = 64;
 /// Complex values per half of the workgroup ping-pong array (`HALF`).
-const HALF: u32 = 1024;
+pub const HALF: u32 = 1024;
 /// Bytes of workgroup memory both kernels declare: 2 × HALF vec2<f32>.
 const WORKGROUP_BYTES: u32 = 2 * HALF * 8;
 
-/// Uniform parameters shared by both kernels' `Params`.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
-    len: u32,
-    batch: u32,
-    lines: u32,
-    nh: u32,
-    stride: u32,
-    outer: u32,
-    tw_step: u32,
-    inverse: u32,
+wgsl_struct! {
+    /// Uniform parameters shared by both kernels (`Params`).
+    pub struct Params as Params {
+        /// Line length L (power of two; M = N/2 for the x pass).
+        pub len: u32,
+        /// Lines per workgroup; batch × len ≤ HALF.
+        pub batch: u32,
+        /// Number of lines.
+        pub lines: u32,
+        /// N/2 + 1.
+        pub nh: u32,
+        /// Element stride along a line (FftLines only).
+        pub stride: u32,
+        /// Start offset per unit of l / nh (FftLines only).
+        pub outer: u32,
+        /// N / L: step through the twiddle table.
+        pub tw_step: u32,
+        /// 0 forward, 1 inverse.
+        pub inverse: u32,
+    }
+}
+
+bindings! {
+    /// fft_real_x.wgsl's bindings: the real field read as pairs, and its
+    /// half spectrum.
+    pub struct FftRealXBindings {
+        p: Uniform = 0,
+        tw: Read = 1,
+        real: ReadWrite = 2,
+        spec: ReadWrite = 3,
+    }
+}
+
+bindings! {
+    /// fft_lines.wgsl's bindings: the half spectrum, transformed in place.
+    pub struct FftLinesBindings {
+        p: Uniform = 0,
+        tw: Read = 1,
+        data: ReadWrite = 2,
+    }
 }
 
 /// Lines of length `len` one workgroup transforms: enough to give every
@@ -88,11 +117,6 @@ impl Pass {
 pub struct FftRealX;
 
 impl FftRealX {
-    pub const SOURCE: &'static str = concat!(
-        include_str!("../../shaders/fft_real_x.wgsl"),
-        include_str!("../../shaders/fft_stages.wgsl.inc")
-    );
-
     fn params(n: u32, inverse: bool) -> Params {
         let m = n / 2;
         Params {
@@ -113,11 +137,6 @@ impl FftRealX {
 pub struct FftLines;
 
 impl FftLines {
-    pub const SOURCE: &'static str = concat!(
-        include_str!("../../shaders/fft_lines.wgsl"),
-        include_str!("../../shaders/fft_stages.wgsl.inc")
-    );
-
     /// `axis` 1 (y) or 2 (z). Lines are numbered l = m_x + (N/2+1) m_other,
     /// so the lines of one workgroup are adjacent in m_x.
     fn params(n: u32, axis: usize, inverse: bool) -> Params {
@@ -245,8 +264,8 @@ impl StockhamFft {
             contents: bytemuck::cast_slice(&tw),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let x_pipe = ctx.pipeline("fft_real_x", FftRealX::SOURCE)?;
-        let l_pipe = ctx.pipeline("fft_lines", FftLines::SOURCE)?;
+        let x_pipe = shaders::pipeline(ctx, shaders::shader_named("fft_real_x")?)?;
+        let l_pipe = shaders::pipeline(ctx, shaders::shader_named("fft_lines")?)?;
         let max_dim = l
             .max_compute_workgroups_per_dimension
             .min(max_per_dim)
@@ -262,35 +281,20 @@ impl StockhamFft {
             uniforms.push(b.clone());
             b
         };
-        let bind = |pipe: &wgpu::ComputePipeline, u: &wgpu::Buffer, data: &[&wgpu::Buffer]| {
-            let mut entries = vec![
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: u.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: twiddles.as_entire_binding(),
-                },
-            ];
-            for (i, b) in data.iter().enumerate() {
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 2 + i as u32,
-                    resource: b.as_entire_binding(),
-                });
-            }
-            dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("fft"),
-                layout: &pipe.get_bind_group_layout(0),
-                entries: &entries,
-            })
-        };
         let mut x_pass = |label: &'static str, inverse: bool, real: &[&wgpu::Buffer; 3]| {
             let p = FftRealX::params(n32, inverse);
             let u = uniform(&p);
             Pass {
                 label,
-                groups: std::array::from_fn(|c| bind(&x_pipe, &u, &[real[c], bufs.spectrum[c]])),
+                groups: std::array::from_fn(|c| {
+                    FftRealXBindings {
+                        p: u.as_entire_binding(),
+                        tw: twiddles.as_entire_binding(),
+                        real: real[c].as_entire_binding(),
+                        spec: bufs.spectrum[c].as_entire_binding(),
+                    }
+                    .bind_group(dev, "fft", &x_pipe)
+                }),
                 pipeline: x_pipe.clone(),
                 grid: grid(p.lines.div_ceil(p.batch), max_dim),
             }
@@ -302,7 +306,14 @@ impl StockhamFft {
             let u = uniform(&p);
             Pass {
                 label,
-                groups: std::array::from_fn(|c| bind(&l_pipe, &u, &[bufs.spectrum[c]])),
+                groups: std::array::from_fn(|c| {
+                    FftLinesBindings {
+                        p: u.as_entire_binding(),
+                        tw: twiddles.as_entire_binding(),
+                        data: bufs.spectrum[c].as_entire_binding(),
+                    }
+                    .bind_group(dev, "fft", &l_pipe)
+                }),
                 pipeline: l_pipe.clone(),
                 grid: grid(p.lines.div_ceil(p.batch), max_dim),
             }

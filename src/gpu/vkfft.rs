@@ -54,9 +54,17 @@ use vkfft_rs::{
     Backend, DeviceProfile, Direction, FftConfig, GpuVendor, ScalarType, TransformIr, TransformKind,
 };
 
-const PACK_WGSL: &str = include_str!("../../shaders/vkfft_pack.wgsl");
-/// Workgroup size of vkfft_pack.wgsl.
-const PACK_WG: u32 = 256;
+/// Workgroup size of vkfft_pack.wgsl (`WG`).
+pub const PACK_WG: u32 = 256;
+
+super::shaders::bindings! {
+    /// vkfft_pack.wgsl's bindings (both entry points): our real field and
+    /// vkfft-rs's complex-shaped real boundary.
+    pub struct PackBindings {
+        real: ReadWrite = 0,
+        cplx: ReadWrite = 1,
+    }
+}
 
 /// The vendor profile vkfft-rs plans with, from the adapter's PCI vendor id.
 /// Unknown vendors (lavapipe, llvmpipe, Apple) get NVIDIA's: vkfft-rs's
@@ -423,7 +431,7 @@ impl VkFft {
         }
         let pack_module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vkfft_pack"),
-            source: wgpu::ShaderSource::Wgsl(PACK_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(super::shaders::source("vkfft_pack")?.into()),
         });
         let entry = |name: &str| {
             dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -445,20 +453,11 @@ impl VkFft {
         }
 
         let pack_group = |p: &wgpu::ComputePipeline, real: &wgpu::Buffer| {
-            dev.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("vkfft pack"),
-                layout: &p.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: binding(real, 4 * n3),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: binding(&buffers[boundary], complex_bytes * n3),
-                    },
-                ],
-            })
+            PackBindings {
+                real: binding(real, 4 * n3),
+                cplx: binding(&buffers[boundary], complex_bytes * n3),
+            }
+            .bind_group(dev, "vkfft pack", p)
         };
         let pack_bind = std::array::from_fn(|c| pack_group(&pack, bufs.real_in[c]));
         let unpack_bind = std::array::from_fn(|c| pack_group(&unpack, bufs.real_out[c]));
