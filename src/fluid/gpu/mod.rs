@@ -5,5 +5,6 @@
 pub mod fft;
 pub mod fluid;
 pub mod kernels;
+pub mod shaders;
 pub mod stockham;
 pub mod vkfft;
