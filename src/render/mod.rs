@@ -160,11 +160,17 @@ impl<'a> Frame<'a> {
                 "rod {k}: needs at least 2 points, has {}",
                 rod.positions.len()
             );
-            ensure!(
-                rod.positions.iter().all(|p| p.is_finite())
-                    && rod.triads.iter().all(|q| q.is_finite()),
-                "rod {k}: positions or triads are not finite"
-            );
+            if let Some(i) = (0..rod.positions.len())
+                .find(|&i| !(rod.positions[i].is_finite() && rod.triads[i].is_finite()))
+            {
+                bail!(
+                    "rod {k}: point {i} is not finite (position {}, triad columns {}, {}, {})",
+                    rod.positions[i],
+                    rod.triads[i].x_axis,
+                    rod.triads[i].y_axis,
+                    rod.triads[i].z_axis
+                );
+            }
         }
         ensure!(
             self.tracers.iter().all(|p| p.is_finite())
@@ -608,6 +614,13 @@ impl Renderer {
                         pass.draw_indexed(n_opaque..n_all, 0, 0..1);
                     }
                 }
+                // The scissor must cover the whole frame when the pass ends:
+                // wgpu's GL backend resolves the MSAA target there with
+                // glBlitFramebuffer, which obeys the scissor test, so with the
+                // last view's rect still set only that view (the right half)
+                // was resolved and the top view stayed transparent. Vulkan's
+                // resolve ignores the scissor, so this changes nothing there.
+                pass.set_scissor_rect(0, 0, self.width, self.height);
             }
         }
         encoder.copy_texture_to_buffer(
