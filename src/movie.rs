@@ -70,7 +70,9 @@ pub fn rerender(
             None => frame_path(run_dir, *step),
         };
         std::fs::create_dir_all(target.parent().expect("has parent"))?;
-        renderer.render_png(&frame, &target)?;
+        renderer
+            .render_png(&frame, &target)
+            .with_context(|| format!("cannot render the rod snapshot {}", path.display()))?;
     }
     Ok(snaps.len())
 }

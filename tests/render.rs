@@ -1,6 +1,7 @@
 //! The headless renderer, checked on the pixels it produces. Needs an adapter
-//! (lavapipe will do) and fails loudly without one: never skipped. Set
-//! XDG_RUNTIME_DIR (e.g. to /tmp) to silence a harmless Mesa warning.
+//! (lavapipe or llvmpipe through GL will do); on a machine with none each
+//! test says SKIPPED on stderr and passes, and with `IBROD_REQUIRE_GPU=1`
+//! (CI) it fails instead.
 
 use glam::{DMat3, DVec2, DVec3};
 use ibrod::gpu::GpuContext;
@@ -9,7 +10,11 @@ use ibrod::render::{
 };
 use image::RgbaImage;
 use std::f64::consts::TAU;
+use std::process::Command;
 use std::time::Instant;
+
+mod common;
+use common::skip_without_gpu;
 
 const W: u32 = 400;
 const H: u32 = 200;
@@ -25,20 +30,10 @@ fn ctx() -> GpuContext {
 /// The twisted equilibrium ring centred at the box centre: D3 tangent,
 /// D1 turning `twists` times about it from +z, D2 = D3 × D1.
 fn ring(n: usize, twists: f64) -> (Vec<DVec3>, Vec<DMat3>) {
-    let c = DVec3::splat(0.5 * L);
-    let mut x = Vec::new();
-    let mut q = Vec::new();
-    for k in 0..n {
-        let th = TAU * k as f64 / n as f64;
-        let (s, co) = th.sin_cos();
-        let rhat = DVec3::new(co, s, 0.0);
-        let d3 = DVec3::new(-s, co, 0.0);
-        let phi = twists * th;
-        let d1 = phi.cos() * DVec3::Z + phi.sin() * rhat;
-        x.push(c + RING_RADIUS * rhat);
-        q.push(DMat3::from_cols(d1, d3.cross(d1), d3));
-    }
-    (x, q)
+    common::ring(n, RING_RADIUS, DVec3::splat(0.5 * L), |phi, er| {
+        let a = twists * phi;
+        a.cos() * DVec3::Z + a.sin() * er
+    })
 }
 
 fn px(img: &RgbaImage, x: u32, y: u32) -> [u8; 3] {
@@ -101,6 +96,9 @@ fn ring_radius(img: &RgbaImage, centre: DVec2, want: f64, bg: [u8; 3]) -> (f64, 
 
 #[test]
 fn ring_top_view_is_a_circle_of_the_expected_radius() {
+    if skip_without_gpu() {
+        return;
+    }
     let ctx = ctx();
     let mut r = Renderer::new(&ctx, W, H).unwrap();
     let (x, q) = ring(100, 3.0);
@@ -175,6 +173,9 @@ fn ring_top_view_is_a_circle_of_the_expected_radius() {
 
 #[test]
 fn twisted_ring_of_the_crate_renders_at_its_equilibrium_radius() {
+    if skip_without_gpu() {
+        return;
+    }
     let ctx = ctx();
     let mut r = Renderer::new(&ctx, W, H).unwrap();
     let rod = ibrod::rod::TwistedRing {
@@ -203,6 +204,9 @@ fn twisted_ring_of_the_crate_renders_at_its_equilibrium_radius() {
 
 #[test]
 fn tracers_show_as_red_dots_with_trails() {
+    if skip_without_gpu() {
+        return;
+    }
     let ctx = ctx();
     let mut r = Renderer::new(&ctx, W, H).unwrap();
     let tracers = [DVec3::new(2.0, 2.0, 5.0), DVec3::new(8.0, 3.0, 2.0)];
@@ -245,6 +249,9 @@ fn tracers_show_as_red_dots_with_trails() {
 
 #[test]
 fn time_label_changes_its_corner_only() {
+    if skip_without_gpu() {
+        return;
+    }
     let ctx = ctx();
     let mut r = Renderer::new(&ctx, W, H).unwrap();
     let (x, q) = ring(60, 1.0);
@@ -277,6 +284,9 @@ fn time_label_changes_its_corner_only() {
 
 #[test]
 fn bad_sizes_are_clear_errors() {
+    if skip_without_gpu() {
+        return;
+    }
     let ctx = ctx();
     let max = ctx.limits.max_texture_dimension_2d;
     for (w, h) in [(0, 100), (100, 0), (1, 100), (max + 1, 10), (10, max + 1)] {
@@ -320,6 +330,9 @@ fn figure_eight(n: usize) -> (Vec<DVec3>, Vec<DMat3>) {
 
 #[test]
 fn sample_png_of_a_buckled_rod() {
+    if skip_without_gpu() {
+        return;
+    }
     let ctx = ctx();
     let mut r = Renderer::with_default_size(&ctx).unwrap();
     let (x, q) = figure_eight(240);
@@ -357,8 +370,10 @@ fn sample_png_of_a_buckled_rod() {
         dt.as_secs_f64() * 1e3
     );
     assert_eq!(img, again);
-    save_png(&img, "/tmp/render_sample.png").unwrap();
-    let back = image::open("/tmp/render_sample.png").unwrap().to_rgba8();
+    let tmp = tempfile::tempdir().unwrap();
+    let png = tmp.path().join("render_sample.png");
+    save_png(&img, &png).unwrap();
+    let back = image::open(&png).unwrap().to_rgba8();
     assert_eq!(back, img, "PNG round trip");
 
     let glyphs = Frame::new(L, 3.0)
@@ -366,6 +381,149 @@ fn sample_png_of_a_buckled_rod() {
         .with_glyphs(true);
     let mut small = Renderer::new(&ctx, 640, 320).unwrap();
     small
-        .render_png(&glyphs, "/tmp/render_sample_glyphs.png")
+        .render_png(&glyphs, tmp.path().join("render_sample_glyphs.png"))
         .unwrap();
+}
+
+/// Where the child run of `both_views_are_drawn_on_the_gl_adapter` writes
+/// its frame; set only in that child.
+const GL_FRAME: &str = "IBROD_TEST_GL_FRAME";
+
+/// Pixels of tube colour (blue) in columns x0..x1.
+fn tube_pixels(img: &RgbaImage, x0: u32, x1: u32) -> usize {
+    (0..img.height())
+        .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let p = px(img, x, y);
+            p[2] > 120 && p[2] as i32 - p[0] as i32 > 60
+        })
+        .count()
+}
+
+/// On the OpenGL adapter (llvmpipe through GL: what a machine without a
+/// Vulkan driver has) both views are drawn, and the frame matches this
+/// process's adapter. The test runs itself again with the Vulkan drivers
+/// hidden (`VK_ICD_FILENAMES=/nonexistent`), so the child can only find GL.
+#[test]
+fn both_views_are_drawn_on_the_gl_adapter() {
+    if skip_without_gpu() {
+        return;
+    }
+    let (x, q) = ring(100, 3.0);
+    let frame = Frame::new(L, 1.5).with_rod(RodView::closed(&x, &q));
+    if let Some(out) = std::env::var_os(GL_FRAME) {
+        let ctx = ctx();
+        assert_eq!(ctx.summary.backend, "Gl", "{}", ctx.summary.line());
+        let img = Renderer::new(&ctx, W, H).unwrap().render(&frame).unwrap();
+        save_png(&img, out).unwrap();
+        return;
+    }
+
+    let tmp = tempfile::tempdir().unwrap();
+    let png = tmp.path().join("gl.png");
+    let o = Command::new(std::env::current_exe().unwrap())
+        .args(["both_views_are_drawn_on_the_gl_adapter", "--exact"])
+        .args(["--nocapture", "--test-threads=1"])
+        .env("VK_ICD_FILENAMES", "/nonexistent")
+        .env("VK_DRIVER_FILES", "/nonexistent")
+        .env_remove("WGPU_BACKEND")
+        .env_remove("IBROD_ADAPTER")
+        .env(GL_FRAME, &png)
+        .output()
+        .unwrap();
+    let child = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "the GL child failed:\n{child}");
+    if !png.exists() {
+        // The child found no adapter at all with Vulkan hidden and said so.
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED both_views_are_drawn_on_the_gl_adapter: no OpenGL adapter (install \
+             libegl-mesa0 and libgl1-mesa-dri)"
+        );
+        return;
+    }
+    let gl = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(gl.dimensions(), (W, H));
+
+    // The bug this guards: the left (top) view came back fully transparent.
+    let clear = gl.pixels().filter(|p| p.0[3] != 255).count();
+    assert_eq!(clear, 0, "{clear} pixels of the GL frame are not opaque");
+    let (left, right) = (tube_pixels(&gl, 0, W / 2), tube_pixels(&gl, W / 2, W));
+    // Measured on llvmpipe through GL: 713 in the top view, 186 in the
+    // oblique one (the ring seen from 30° above is a thin ellipse).
+    eprintln!("GL frame: {left} tube pixels in the top view, {right} in the oblique view");
+    assert!(left >= 100 && right >= 100, "left {left}, right {right}");
+
+    // The same frame on this process's adapter (lavapipe through Vulkan
+    // where it is installed).
+    let ctx = ctx();
+    let here = Renderer::new(&ctx, W, H).unwrap().render(&frame).unwrap();
+    let diffs: Vec<u8> = gl
+        .pixels()
+        .zip(here.pixels())
+        .map(|(a, b)| (0..4).map(|c| a.0[c].abs_diff(b.0[c])).max().unwrap())
+        .collect();
+    let differing = diffs.iter().filter(|&&d| d > 0).count();
+    let worst = diffs.iter().copied().max().unwrap();
+    eprintln!(
+        "GL vs {}: {differing} of {} pixels differ, by at most {worst}",
+        ctx.summary.line(),
+        diffs.len()
+    );
+    // Measured, GL against lavapipe through Vulkan: 1 of 80 000 pixels
+    // differs, by 1 in one channel.
+    assert!(
+        differing <= diffs.len() / 1000 && worst <= 16,
+        "{differing} pixels differ, by up to {worst}"
+    );
+}
+
+/// `ibrod render` on a snapshot with a non-finite value names the file and
+/// the point.
+#[test]
+fn render_names_the_snapshot_with_a_non_finite_point() {
+    if skip_without_gpu() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let o = common::ibrod()
+        .args(["run", "quick", "--backend", "cpu", "--steps", "2", "--out"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    common::succeeded(&o);
+    let csv = run.join("rod/00000002.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    // Line 5 is point 3; its y becomes NaN.
+    let bad: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 4 {
+                let mut v: Vec<&str> = l.split(',').collect();
+                v[1] = "NaN";
+                v.join(",")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    std::fs::write(&csv, bad.join("\n") + "\n").unwrap();
+    let o = common::ibrod()
+        .args(["render", run.to_str().unwrap(), "--size", "64x32", "--out"])
+        .arg(tmp.path().join("frames"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains(&csv.display().to_string()) && err.contains("point 3 is not finite"),
+        "{err}"
+    );
 }

@@ -1,0 +1,204 @@
+//! Helpers shared by the integration tests: seeded randomness, the test
+//! rings, the `ibrod` binary, error norms, and the one rule for tests that
+//! need a GPU adapter ([`skip_without_gpu`]).
+//!
+//! Each test file includes this module with `mod common;`; no file uses
+//! every helper.
+#![allow(dead_code)]
+
+use glam::{DMat3, DQuat, DVec3};
+use ibrod::fluid::{Grid, VectorField};
+use rustfft::num_complex::Complex64;
+use std::f64::consts::TAU;
+use std::io::Write;
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// splitmix64: small, seedable, dependency-free randomness.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [a, b).
+    pub fn uniform(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform in [-1, 1).
+    pub fn uni(&mut self) -> f64 {
+        self.uniform(-1.0, 1.0)
+    }
+
+    /// Each component uniform in [-1, 1).
+    pub fn vec(&mut self) -> DVec3 {
+        DVec3::new(self.uni(), self.uni(), self.uni())
+    }
+
+    /// Each component uniform in [a, b).
+    pub fn vec_in(&mut self, a: f64, b: f64) -> DVec3 {
+        DVec3::new(self.uniform(a, b), self.uniform(a, b), self.uniform(a, b))
+    }
+
+    /// `len` values uniform in [-1, 1).
+    pub fn values(&mut self, len: usize) -> Vec<f64> {
+        (0..len).map(|_| self.uni()).collect()
+    }
+
+    /// A field on `grid` with every value uniform in [-1, 1).
+    pub fn field(&mut self, grid: &Grid) -> VectorField {
+        let mut f = VectorField::zeros(grid);
+        for c in &mut f.c {
+            for v in c.iter_mut() {
+                *v = self.uni();
+            }
+        }
+        f
+    }
+
+    /// A rotation about a random axis, angle uniform in [0, max_angle).
+    pub fn rotation(&mut self, max_angle: f64) -> DQuat {
+        let axis = loop {
+            let v = self.vec();
+            let n = v.length();
+            if n > 0.1 && n < 1.0 {
+                break v / n;
+            }
+        };
+        DQuat::from_axis_angle(axis, 0.5 * (self.uni() + 1.0) * max_angle)
+    }
+}
+
+/// A planar circle of `n` points about `centre` in the z = centre.z plane,
+/// with D3 the tangent, D1 = `d1(φ, e_r)` at polar angle φ (e_r the radial
+/// unit vector) and D2 = D3 × D1.
+pub fn ring(
+    n: usize,
+    radius: f64,
+    centre: DVec3,
+    d1: impl Fn(f64, DVec3) -> DVec3,
+) -> (Vec<DVec3>, Vec<DMat3>) {
+    (0..n)
+        .map(|k| {
+            let phi = TAU * k as f64 / n as f64;
+            let (s, c) = phi.sin_cos();
+            let er = DVec3::new(c, s, 0.0);
+            let d3 = DVec3::new(-s, c, 0.0);
+            let d1 = d1(phi, er);
+            (centre + radius * er, DMat3::from_cols(d1, d3.cross(d1), d3))
+        })
+        .unzip()
+}
+
+/// The `ibrod` binary of this build.
+pub fn ibrod() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ibrod"))
+}
+
+/// Assert that a command succeeded (showing both streams if not) and
+/// return its stdout.
+pub fn succeeded(o: &std::process::Output) -> String {
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    stdout
+}
+
+/// max |a - b| / max |b|.
+pub fn rel_err_c(a: &[Complex64], b: &[Complex64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let err = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max);
+    err / scale
+}
+
+/// max |a - b| / max |b|.
+pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().map(|z| z.abs()).fold(0.0, f64::max);
+    let err = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max);
+    err / scale
+}
+
+/// max over the grid of |value|.
+pub fn max_abs(f: &VectorField) -> f64 {
+    f.c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// Whether `IBROD_REQUIRE_GPU=1`: a test that needs an adapter then fails
+/// instead of skipping (CI sets it once lavapipe is installed).
+pub fn gpu_required() -> bool {
+    std::env::var("IBROD_REQUIRE_GPU").is_ok_and(|v| v.trim() == "1")
+}
+
+/// Why this machine offers no adapter, or None when it offers one. Probed
+/// once per test binary.
+pub fn no_gpu_reason() -> Option<&'static str> {
+    static REASON: OnceLock<Option<String>> = OnceLock::new();
+    REASON
+        .get_or_init(|| {
+            if !ibrod::gpu::context::list_adapters().is_empty() {
+                return None;
+            }
+            // The variables that hide drivers are the likely cause; name them.
+            let env: Vec<String> = [
+                "WGPU_BACKEND",
+                "VK_ICD_FILENAMES",
+                "VK_DRIVER_FILES",
+                "__EGL_VENDOR_LIBRARY_FILENAMES",
+            ]
+            .iter()
+            .filter_map(|k| std::env::var(k).ok().map(|v| format!("{k}={v}")))
+            .collect();
+            Some(if env.is_empty() {
+                "wgpu found no Vulkan, GL, Metal or DX12 adapter".to_string()
+            } else {
+                format!(
+                    "wgpu found no Vulkan, GL, Metal or DX12 adapter with {}",
+                    env.join(" ")
+                )
+            })
+        })
+        .as_deref()
+}
+
+/// Call first in every test that needs a GPU adapter:
+/// `if common::skip_without_gpu() { return; }`. With an adapter it returns
+/// false. Without one it says so on the terminal (straight to stderr, which
+/// the test harness does not capture) and returns true, or panics when
+/// `IBROD_REQUIRE_GPU=1`. A machine with an adapter that then fails to open
+/// a device still fails the test: only a missing adapter is skipped.
+pub fn skip_without_gpu() -> bool {
+    let Some(why) = no_gpu_reason() else {
+        return false;
+    };
+    // libtest names each test's thread after the test.
+    let current = std::thread::current();
+    let test = current.name().unwrap_or("a GPU test");
+    if gpu_required() {
+        panic!("{test} needs a GPU adapter and IBROD_REQUIRE_GPU=1: no GPU adapter ({why})");
+    }
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: no GPU adapter ({why}); install mesa-vulkan-drivers or set \
+         IBROD_REQUIRE_GPU=1 to fail instead"
+    );
+    true
+}
