@@ -69,12 +69,45 @@ pub const NO_ADAPTER_HELP: &str = "no GPU adapter found (not even a software one
 lavapipe software Vulkan driver with `apt-get install mesa-vulkan-drivers libvulkan1`, or run on the \
 CPU with `--backend cpu`, which needs no adapter";
 
+/// The backends probed: Vulkan, GL, Metal and DX12, or those named by
+/// wgpu's own `WGPU_BACKEND` (e.g. `vulkan`, `gl`, comma-separated).
+fn backends() -> wgpu::Backends {
+    (wgpu::Backends::VULKAN | wgpu::Backends::GL | wgpu::Backends::METAL | wgpu::Backends::DX12)
+        .with_env()
+}
+
+/// Mesa's window-system code (libwayland's connect) prints "XDG_RUNTIME_DIR
+/// is invalid or not set" on each probe when the variable is unset or not an
+/// absolute path (a shell without a login session, a container, CI), although
+/// compute and off-screen drawing need no window system. With any absolute
+/// path it only fails to find a socket there, silently; so before the first
+/// probe point it at a directory that does not exist and that no one but
+/// root can create, and leave nothing behind.
+fn quiet_window_system() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if cfg!(any(windows, target_vendor = "apple")) {
+            return;
+        }
+        let set = std::env::var_os("XDG_RUNTIME_DIR")
+            .is_some_and(|d| std::path::Path::new(&d).is_absolute());
+        if !set {
+            // SAFETY: std's own readers of the environment take its lock; the
+            // C readers (Mesa, the Vulkan loader) run inside wgpu calls, and
+            // this runs before this process's first one.
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", NO_RUNTIME_DIR) };
+        }
+    });
+}
+
+/// What XDG_RUNTIME_DIR is set to when it was unset: under `/nonexistent`,
+/// the directory Debian and others reserve as never existing.
+pub const NO_RUNTIME_DIR: &str = "/nonexistent/ibrod-no-window-system";
+
 fn instance() -> wgpu::Instance {
+    quiet_window_system();
     wgpu::Instance::new(wgpu::InstanceDescriptor {
-        backends: wgpu::Backends::VULKAN
-            | wgpu::Backends::GL
-            | wgpu::Backends::METAL
-            | wgpu::Backends::DX12,
+        backends: backends(),
         ..wgpu::InstanceDescriptor::new_without_display_handle()
     })
 }
