@@ -4,9 +4,8 @@
 use std::path::Path;
 use std::process::Command;
 
-fn ibrod() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ibrod"))
-}
+mod common;
+use common::{ibrod, skip_without_gpu, succeeded};
 
 /// A 16³ ring scene small enough to run in well under a second.
 fn tiny_scene(dt: f64, perturbation: f64) -> String {
@@ -36,18 +35,6 @@ diagnostics_every = 5
 rod_every = 10
 "#
     )
-}
-
-/// Assert that a command succeeded (showing both streams if not) and
-/// return its stdout.
-fn succeeded(o: &std::process::Output) -> String {
-    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(
-        o.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    stdout
 }
 
 fn write_scene(dir: &Path, text: &str) -> std::path::PathBuf {
@@ -239,6 +226,9 @@ fn scenes_lists_every_builtin_and_bad_names_are_explained() {
 
 #[test]
 fn gpu_backend_runs_through_the_cli_and_records_the_adapter() {
+    if skip_without_gpu() {
+        return;
+    }
     let tmp = tempfile::tempdir().unwrap();
     let scene = write_scene(tmp.path(), &tiny_scene(0.01, 0.1));
     let out = tmp.path().join("out");
@@ -307,6 +297,9 @@ fn gpu_backend_runs_through_the_cli_and_records_the_adapter() {
 
 #[test]
 fn frames_fields_paraview_plot_render_and_movie() {
+    if skip_without_gpu() {
+        return;
+    }
     let tmp = tempfile::tempdir().unwrap();
     let text = tiny_scene(0.01, 0.1).replace(
         "rod_every = 10\n",
@@ -443,6 +436,9 @@ fn frames_fields_paraview_plot_render_and_movie() {
 
 #[test]
 fn sweep_writes_a_table_per_case_and_continues_where_it_stopped() {
+    if skip_without_gpu() {
+        return;
+    }
     let tmp = tempfile::tempdir().unwrap();
     let scene = write_scene(tmp.path(), &tiny_scene(0.01, 0.1));
     let out = tmp.path().join("sweep");
@@ -605,6 +601,9 @@ fn converge_writes_json_and_plot_and_keeps_earlier_results() {
 
 #[test]
 fn validate_smoke_writes_every_section() {
+    if skip_without_gpu() {
+        return;
+    }
     let tmp = tempfile::tempdir().unwrap();
     let report = tmp.path().join("VALIDATION.md");
     let images = tmp.path().join("img");

@@ -6,6 +6,9 @@ use ibrod::converge::{REDUCED_DELTA_WIDTH, l2_common, run_ladder, rung_scene};
 use ibrod::fluid::VectorField;
 use std::f64::consts::PI;
 
+mod common;
+use common::skip_without_gpu;
+
 const L: f64 = 10.0;
 
 /// u_N at node (i h, j h, k h), h = L/N: a smooth field plus an error
@@ -193,6 +196,9 @@ fn reduced_ladder_converges() {
 /// are 10× those.
 #[test]
 fn precision_row_and_cost_points() {
+    if skip_without_gpu() {
+        return;
+    }
     let r = run_ladder(
         &[16, 32],
         0.5,

@@ -16,33 +16,8 @@ use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
 
-/// splitmix64: small, seedable, dependency-free.
-struct Rng(u64);
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [a, b).
-    fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn vec(&mut self, a: f64, b: f64) -> DVec3 {
-        DVec3::new(self.uniform(a, b), self.uniform(a, b), self.uniform(a, b))
-    }
-    fn field(&mut self, grid: &Grid) -> VectorField {
-        let mut f = VectorField::zeros(grid);
-        for c in &mut f.c {
-            for v in c.iter_mut() {
-                *v = self.uniform(-1.0, 1.0);
-            }
-        }
-        f
-    }
-}
+mod common;
+use common::{Rng, max_abs};
 
 fn params(n: usize, length: f64) -> FluidParams {
     FluidParams {
@@ -57,10 +32,6 @@ fn dot(a: &VectorField, b: &VectorField) -> f64 {
     (0..3)
         .map(|c| a.c[c].iter().zip(&b.c[c]).map(|(x, y)| x * y).sum::<f64>())
         .sum()
-}
-
-fn max_abs(f: &VectorField) -> f64 {
-    f.c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
 /// G0 · u with central differences (54).
@@ -238,9 +209,9 @@ fn delta_identities() {
 }
 
 fn random_rod(rng: &mut Rng, l: usize, lo: f64, hi: f64) -> (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
-    let x = (0..l).map(|_| rng.vec(lo, hi)).collect();
-    let f = (0..l).map(|_| rng.vec(-1.0, 1.0)).collect();
-    let t = (0..l).map(|_| rng.vec(-1.0, 1.0)).collect();
+    let x = (0..l).map(|_| rng.vec_in(lo, hi)).collect();
+    let f = (0..l).map(|_| rng.vec_in(-1.0, 1.0)).collect();
+    let t = (0..l).map(|_| rng.vec_in(-1.0, 1.0)).collect();
     (x, f, t)
 }
 
@@ -348,7 +319,7 @@ fn angular_velocity_matches_stored_curl() {
     let grid = Grid::new(10, 1.0);
     let u = rng.field(&grid);
     let w_field = curl(&grid, &u);
-    let x: Vec<DVec3> = (0..25).map(|_| rng.vec(-0.5, 1.5)).collect();
+    let x: Vec<DVec3> = (0..25).map(|_| rng.vec_in(-0.5, 1.5)).collect();
     for ratio in [1.0, 2.0] {
         let (mut a, mut b) = (RodVelocity::default(), RodVelocity::default());
         interpolate(&grid, &u, &x, ratio * grid.h(), &mut a).unwrap();

@@ -1,7 +1,7 @@
 //! The GPU backend against the f64 CPU oracle, kernel by kernel and for
 //! whole runs. Runs on whatever adapter wgpu finds — Mesa lavapipe in CI.
-//! A machine with no adapter at all fails these tests loudly: the GPU path
-//! is part of the product, and skipping would hide that it never ran.
+//! On a machine with no adapter at all each test says SKIPPED on stderr
+//! and passes; with `IBROD_REQUIRE_GPU=1` (CI) it fails instead.
 
 use glam::DVec3;
 use ibrod::backend::{FluidBackend, RodCoupling, RodVelocity};
@@ -9,11 +9,10 @@ use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField, coupling, spectral}
 use ibrod::gpu::GpuContext;
 use ibrod::gpu::fluid::{FftKind, GpuFluid};
 
+mod common;
+use common::{Rng, max_abs, skip_without_gpu};
+
 fn context() -> GpuContext {
-    // SAFETY of the environment: Mesa's WSI only warns without it.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", "/tmp") };
-    }
     GpuContext::open(None).unwrap_or_else(|e| {
         panic!("GPU tests need an adapter (install mesa-vulkan-drivers for lavapipe): {e:#}")
     })
@@ -32,27 +31,11 @@ fn gpu(n: usize) -> GpuFluid {
     GpuFluid::new(context(), params(n), FftKind::Stockham).expect("GPU backend")
 }
 
-/// splitmix64 in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn vec(&mut self) -> DVec3 {
-        DVec3::new(self.next(), self.next(), self.next())
-    }
-    fn field(&mut self, grid: &Grid, amp: f64) -> VectorField {
-        let mut v = VectorField::zeros(grid);
-        for c in &mut v.c {
-            c.iter_mut().for_each(|x| *x = amp * self.next());
-        }
-        v
-    }
+/// A field with every value uniform in [-amp, amp).
+fn field(rng: &mut Rng, grid: &Grid, amp: f64) -> VectorField {
+    let mut v = rng.field(grid);
+    v.c.iter_mut().flatten().for_each(|x| *x *= amp);
+    v
 }
 
 struct Points {
@@ -82,10 +65,6 @@ fn coupling_of(p: &Points, c: f64) -> RodCoupling<'_> {
     }
 }
 
-fn max_abs(v: &VectorField) -> f64 {
-    v.c.iter().flatten().fold(0.0, |m, x| m.max(x.abs()))
-}
-
 fn max_diff(a: &VectorField, b: &VectorField) -> f64 {
     a.c.iter()
         .flatten()
@@ -105,6 +84,9 @@ fn max_vec(a: &[DVec3]) -> f64 {
 
 #[test]
 fn spread_matches_cpu_and_keeps_totals() {
+    if skip_without_gpu() {
+        return;
+    }
     for (n, ratio) in [(16, 1.0), (32, 1.0), (32, 2.0), (16, 0.5)] {
         let mut g = gpu(n);
         let grid = Grid::new(n, 10.0);
@@ -137,6 +119,9 @@ fn spread_matches_cpu_and_keeps_totals() {
 
 #[test]
 fn torque_identity_70_on_the_gpu_path() {
+    if skip_without_gpu() {
+        return;
+    }
     // Points well inside the box so the support does not wrap; x is then
     // the node coordinate itself.
     let n = 32;
@@ -185,11 +170,14 @@ fn torque_identity_70_on_the_gpu_path() {
 
 #[test]
 fn interpolate_matches_cpu_and_is_adjoint_to_spread() {
+    if skip_without_gpu() {
+        return;
+    }
     for (n, ratio) in [(16, 1.0), (32, 1.0), (32, 2.0)] {
         let grid = Grid::new(n, 10.0);
         let mut g = gpu(n);
         let mut rng = Rng(100 + n as u64);
-        let u = rng.field(&grid, 1.0);
+        let u = field(&mut rng, &grid, 1.0);
         g.set_velocity(&u).unwrap();
         let p = points(&mut rng, 40, 10.0);
         let rod = coupling_of(&p, ratio * grid.h());
@@ -229,13 +217,16 @@ fn interpolate_matches_cpu_and_is_adjoint_to_spread() {
 
 #[test]
 fn rhs_matches_cpu() {
+    if skip_without_gpu() {
+        return;
+    }
     for n in [16, 32] {
         let grid = Grid::new(n, 10.0);
         let prm = params(n);
         let mut g = gpu(n);
         let mut rng = Rng(200 + n as u64);
-        let u = rng.field(&grid, 0.5);
-        let fb = rng.field(&grid, 2.0);
+        let u = field(&mut rng, &grid, 0.5);
+        let fb = field(&mut rng, &grid, 2.0);
         g.set_velocity(&u).unwrap();
         let scale = 1e8f32;
         let got = g.rhs_only(&fb, scale).unwrap();
@@ -250,6 +241,9 @@ fn rhs_matches_cpu() {
 
 #[test]
 fn solve_matches_the_per_mode_formula() {
+    if skip_without_gpu() {
+        return;
+    }
     let n = 16;
     let prm = params(n);
     let mut g = gpu(n);
@@ -257,7 +251,7 @@ fn solve_matches_the_per_mode_formula() {
     let mut rng = Rng(300);
     let spectra: [Vec<[f32; 2]>; 3] = std::array::from_fn(|_| {
         (0..nh * n * n)
-            .map(|_| [rng.next() as f32, rng.next() as f32])
+            .map(|_| [rng.uni() as f32, rng.uni() as f32])
             .collect()
     });
     let got = g.solve_only(&spectra).unwrap();
@@ -309,11 +303,17 @@ fn ring_scene(n: usize) -> ibrod::scene::Scene {
 
 #[test]
 fn one_step_matches_cpu() {
+    if skip_without_gpu() {
+        return;
+    }
     one_step_matches_cpu_with(FftKind::Stockham);
 }
 
 #[test]
 fn one_step_with_vkfft_matches_cpu() {
+    if skip_without_gpu() {
+        return;
+    }
     one_step_matches_cpu_with(FftKind::Vkfft);
 }
 
@@ -373,6 +373,9 @@ fn run_quick(kind: ibrod::backend::BackendKind, steps: u64) -> ibrod::rod::Rod {
 
 #[test]
 fn quick_scene_200_steps_gpu_matches_cpu_and_reruns_bitwise() {
+    if skip_without_gpu() {
+        return;
+    }
     use ibrod::backend::BackendKind;
     let cpu = run_quick(BackendKind::Cpu, 200);
     let g1 = run_quick(BackendKind::Gpu, 200);
@@ -400,6 +403,9 @@ fn quick_scene_200_steps_gpu_matches_cpu_and_reruns_bitwise() {
 
 #[test]
 fn bad_requests_are_clear_errors() {
+    if skip_without_gpu() {
+        return;
+    }
     let e = GpuContext::open(Some("no-such-adapter-xyz"))
         .err()
         .expect("must fail")

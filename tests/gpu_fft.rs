@@ -1,6 +1,7 @@
 //! The Stockham GPU FFT against the CPU oracle `Fft3` (rustfft/realfft in
-//! f64), on whatever adapter is present: lavapipe in CI. A missing adapter
-//! fails these tests; they never skip.
+//! f64), on whatever adapter is present: lavapipe in CI. On a machine with
+//! no adapter at all each test says SKIPPED on stderr and passes; with
+//! `IBROD_REQUIRE_GPU=1` (CI) it fails instead.
 
 use ibrod::fluid::spectral::Fft3;
 use ibrod::gpu::GpuContext;
@@ -8,6 +9,9 @@ use ibrod::gpu::fft::{FftBuffers, GpuFft, Stamps};
 use ibrod::gpu::stockham::StockhamFft;
 use rustfft::num_complex::Complex64;
 use std::sync::OnceLock;
+
+mod common;
+use common::{rel_err, rel_err_c, skip_without_gpu};
 
 /// Held by every test: the adapter is shared, and on lavapipe's two CPU
 /// threads concurrent tests would distort the printed timings.
@@ -165,24 +169,6 @@ fn to_gpu_layout(n: usize, cpu: &[Complex64]) -> Vec<Complex64> {
     g
 }
 
-/// max |a - b| / max |b|
-fn rel_err_c(a: &[Complex64], b: &[Complex64]) -> f64 {
-    let num = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).norm())
-        .fold(0.0, f64::max);
-    num / b.iter().map(|y| y.norm()).fold(0.0, f64::max)
-}
-fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    let num = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    num / b.iter().map(|y| y.abs()).fold(0.0, f64::max)
-}
-
 /// Forward transforms of three random components vs `Fft3`; returns the
 /// worst relative error.
 fn forward_error(n: usize) -> f64 {
@@ -235,6 +221,9 @@ fn inverse_error(n: usize) -> f64 {
 
 #[test]
 fn forward_matches_rustfft() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     // Measured on lavapipe: 8: 1.22e-7, 16: 1.61e-7, 32: 2.04e-7, 64: 2.01e-7.
     for (n, tol) in [(8, 1.2e-6), (16, 1.6e-6), (32, 2e-6), (64, 2e-6)] {
@@ -245,6 +234,9 @@ fn forward_matches_rustfft() {
 
 #[test]
 fn inverse_matches_rustfft() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     // Measured on lavapipe: 8: 1.22e-7, 16: 1.42e-7, 32: 2.03e-7.
     for (n, tol) in [(8, 1.2e-6), (16, 1.4e-6), (32, 2e-6)] {
@@ -255,6 +247,9 @@ fn inverse_matches_rustfft() {
 
 #[test]
 fn round_trip_is_n_cubed_times_identity() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     // Measured on lavapipe: 8: 3.19e-7, 16: 5.34e-7, 32: 6.12e-7.
     for (n, tol) in [(8, 3e-6), (16, 5e-6), (32, 6e-6)] {
@@ -285,6 +280,9 @@ fn round_trip_is_n_cubed_times_identity() {
 /// sin gives -i N³/2 there under e^{-2πi}.
 #[test]
 fn single_mode_gives_single_spike() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     let n = 16;
     let s = Setup::new(n);
@@ -331,6 +329,9 @@ fn single_mode_gives_single_spike() {
 
 #[test]
 fn rejects_unsupported_sizes() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     let dummy = storage(16, "dummy");
     let bufs = || FftBuffers {
@@ -352,15 +353,23 @@ fn rejects_unsupported_sizes() {
     assert!(err.to_string().contains("real_in[0]"), "{err}");
 }
 
-/// Forward + inverse of the three components from timestamps (printed, not
-/// asserted).
+/// Forward + inverse of the three components timed by timestamps: the
+/// stamps are in order, each transform takes time, and both together fit in
+/// the host's wall time around the submission (the per-phase numbers of a
+/// whole step are `ibrod bench`'s job). Measured on lavapipe (best of 3):
+/// N = 32 forward 6.7 ms + inverse 6.5 ms; N = 64 119 ms + 116 ms.
 #[test]
 fn timing_forward_inverse() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     let c = ctx();
     if !c.timestamps {
-        println!(
-            "adapter {} has no timestamp queries; no timing",
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED timing_forward_inverse: adapter {} has no timestamp queries",
             c.summary.name
         );
         return;
@@ -391,16 +400,30 @@ fn timing_forward_inverse() {
             s.fft.encode_forward(&mut enc, st(0, 1));
             s.fft.encode_inverse(&mut enc, st(2, 3));
             enc.resolve_query_set(&set, 0..4, &resolve, 0);
+            let wall = std::time::Instant::now();
             c.queue.submit([enc.finish()]);
             c.wait().unwrap();
+            let wall_ms = wall.elapsed().as_secs_f64() * 1e3;
             c.check().unwrap();
             let t: Vec<u64> = read(&resolve);
+            assert!(
+                t[0] < t[1] && t[1] <= t[2] && t[2] < t[3],
+                "N = {n}: timestamps out of order or empty phases: {t:?}"
+            );
             let p = c.queue.get_timestamp_period() as f64 * 1e-6;
             let ms = [
                 (t[1] - t[0]) as f64 * p,
                 (t[3] - t[2]) as f64 * p,
                 (t[3] - t[0]) as f64 * p,
             ];
+            assert!(
+                ms[2] <= wall_ms,
+                "N = {n}: forward {:.3} ms + inverse {:.3} ms, stamped span {:.3} ms, \
+                 host wall {wall_ms:.3} ms",
+                ms[0],
+                ms[1],
+                ms[2]
+            );
             if rep > 0 {
                 for i in 0..3 {
                     best[i] = best[i].min(ms[i]);
@@ -414,10 +437,11 @@ fn timing_forward_inverse() {
     }
 }
 
-/// A 2D workgroup grid (forced by a tiny per-dimension limit) gives the
-/// same bits as the 1D grid, and repeated runs are bitwise identical.
 #[test]
 fn two_d_grid_and_determinism() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     let n = 16;
     let x = random(n * n * n, 5);
@@ -443,6 +467,9 @@ fn two_d_grid_and_determinism() {
 #[test]
 #[ignore]
 fn larger_sizes() {
+    if skip_without_gpu() {
+        return;
+    }
     let _serial = serial();
     // Measured on lavapipe: forward 128: 2.12e-7, 256: 2.15e-7;
     // inverse 128: 2.09e-7, 256: 2.24e-7.

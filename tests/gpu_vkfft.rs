@@ -1,7 +1,7 @@
 //! The vkfft-rs GPU FFT (src/gpu/vkfft.rs) against an f64 rustfft oracle on
 //! the project's layouts. Runs on whatever adapter wgpu finds — Mesa
-//! lavapipe in CI; a machine with no adapter fails these tests loudly (a
-//! skipped GPU test would hide that the path never ran).
+//! lavapipe in CI. On a machine with no adapter at all each test says
+//! SKIPPED on stderr and passes; with `IBROD_REQUIRE_GPU=1` (CI) it fails.
 
 use ibrod::gpu::GpuContext;
 use ibrod::gpu::fft::{FftBuffers, GpuFft, Stamps};
@@ -10,30 +10,13 @@ use ibrod::gpu::vkfft::VkFft;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex64;
 
+mod common;
+use common::{Rng, rel_err, rel_err_c, skip_without_gpu};
+
 fn context() -> GpuContext {
-    // Mesa's WSI only warns without it.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", "/tmp") };
-    }
     GpuContext::open(None).unwrap_or_else(|e| {
         panic!("GPU tests need an adapter (install mesa-vulkan-drivers for lavapipe): {e:#}")
     })
-}
-
-/// splitmix64 in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn field(&mut self, n: usize) -> Vec<f64> {
-        (0..n * n * n).map(|_| self.next()).collect()
-    }
 }
 
 /// The three components' buffers and a plan bound to them.
@@ -183,39 +166,19 @@ fn half_spectrum(n: usize, x: &[f64]) -> Vec<Complex64> {
     out
 }
 
-/// max |a - b| / max |b|.
-fn rel_err_c(a: &[Complex64], b: &[Complex64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    let scale = b.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    let err = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| (p - q).norm())
-        .fold(0.0, f64::max);
-    err / scale
-}
-
-fn rel_err_r(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    let scale = b.iter().map(|z| z.abs()).fold(0.0, f64::max);
-    let err = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| (p - q).abs())
-        .fold(0.0, f64::max);
-    err / scale
-}
-
 const SIZES: [usize; 3] = [8, 16, 32];
 
 #[test]
 fn forward_matches_f64_dft() {
+    if skip_without_gpu() {
+        return;
+    }
     for n in SIZES {
         let s = Setup::new(n);
         let fft = s.fft();
         assert_eq!(fft.name(), "vkfft");
         let mut rng = Rng(n as u64);
-        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.field(n));
+        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.values(n * n * n));
         for (c, xc) in x.iter().enumerate() {
             s.upload_real(c, xc);
         }
@@ -232,11 +195,14 @@ fn forward_matches_f64_dft() {
 
 #[test]
 fn inverse_matches_f64_dft() {
+    if skip_without_gpu() {
+        return;
+    }
     for n in SIZES {
         let s = Setup::new(n);
         let fft = s.fft();
         let mut rng = Rng(100 + n as u64);
-        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.field(n));
+        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.values(n * n * n));
         for (c, xc) in x.iter().enumerate() {
             s.upload_spectrum(c, &half_spectrum(n, xc));
         }
@@ -244,7 +210,7 @@ fn inverse_matches_f64_dft() {
         let n3 = (n * n * n) as f64;
         for (c, xc) in x.iter().enumerate() {
             let want: Vec<f64> = xc.iter().map(|a| a * n3).collect();
-            let err = rel_err_r(&s.real_out(c), &want);
+            let err = rel_err(&s.real_out(c), &want);
             println!("inverse N={n} component {c}: max rel err {err:.2e}");
             // Measured on lavapipe: ≤ 6.4e-7 over N = 8, 16, 32 (grows with N).
             assert!(err < 6e-6, "inverse N={n} c={c}: rel err {err:e}");
@@ -254,11 +220,14 @@ fn inverse_matches_f64_dft() {
 
 #[test]
 fn round_trip_is_n_cubed() {
+    if skip_without_gpu() {
+        return;
+    }
     for n in SIZES {
         let s = Setup::new(n);
         let fft = s.fft();
         let mut rng = Rng(200 + n as u64);
-        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.field(n));
+        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.values(n * n * n));
         // Twice, so stale scratch from the first run would show in the second.
         for round in 0..2 {
             for (c, xc) in x.iter().enumerate() {
@@ -269,7 +238,7 @@ fn round_trip_is_n_cubed() {
             let n3 = (n * n * n) as f64;
             for (c, xc) in x.iter().enumerate() {
                 let want: Vec<f64> = xc.iter().map(|a| a * n3 * (round + 1) as f64).collect();
-                let err = rel_err_r(&s.real_out(c), &want);
+                let err = rel_err(&s.real_out(c), &want);
                 println!("round trip N={n} component {c} round {round}: max rel err {err:.2e}");
                 // Measured on lavapipe: ≤ 6.6e-7 over N = 8, 16, 32, equal
                 // in both rounds.
@@ -281,6 +250,9 @@ fn round_trip_is_n_cubed() {
 
 #[test]
 fn single_mode_lands_at_its_index() {
+    if skip_without_gpu() {
+        return;
+    }
     let n = 16;
     let s = Setup::new(n);
     let fft = s.fft();
@@ -325,6 +297,9 @@ fn single_mode_lands_at_its_index() {
 
 #[test]
 fn n_256_fails_naming_the_dispatch_limit() {
+    if skip_without_gpu() {
+        return;
+    }
     let ctx = context();
     let tiny = |label| {
         ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -352,18 +327,29 @@ fn n_256_fails_naming_the_dispatch_limit() {
     );
 }
 
+/// Forward and inverse 32³ transforms timed by timestamps: the stamps are in
+/// order, each transform takes time, and the stamped span fits in the host's
+/// wall time around the submission. Measured on lavapipe (best of 4):
+/// forward 22.9 ms, inverse 18.5 ms.
 #[test]
 fn timing_32_from_timestamps() {
+    if skip_without_gpu() {
+        return;
+    }
     let n = 32;
     let s = Setup::new(n);
     let fft = s.fft();
     let mut rng = Rng(7);
     for c in 0..3 {
-        s.upload_real(c, &rng.field(n));
+        s.upload_real(c, &rng.values(n * n * n));
     }
     if !s.ctx.timestamps {
-        println!("timing: adapter has no timestamp queries; not measured");
-        s.run(&fft, true, true);
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED timing_32_from_timestamps: adapter {} has no timestamp queries",
+            s.ctx.summary.name
+        );
         return;
     }
     let set = s.ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
@@ -389,11 +375,28 @@ fn timing_32_from_timestamps() {
         fft.encode_forward(&mut enc, Some(st(0)));
         fft.encode_inverse(&mut enc, Some(st(2)));
         enc.resolve_query_set(&set, 0..4, &resolve, 0);
+        let wall = std::time::Instant::now();
         s.ctx.queue.submit([enc.finish()]);
+        // The download waits for the transforms before it maps.
         let t: Vec<u64> = bytemuck::cast_slice(&s.download(&resolve)).to_vec();
+        let wall_ms = wall.elapsed().as_secs_f64() * 1e3;
         s.ctx.check().expect("device errors");
-        best_f = best_f.min((t[1] - t[0]) as f64 * period * 1e-6);
-        best_i = best_i.min((t[3] - t[2]) as f64 * period * 1e-6);
+        assert!(
+            t[0] < t[1] && t[1] <= t[2] && t[2] < t[3],
+            "timestamps out of order or empty phases: {t:?}"
+        );
+        let (f, i) = (
+            (t[1] - t[0]) as f64 * period * 1e-6,
+            (t[3] - t[2]) as f64 * period * 1e-6,
+        );
+        let span = (t[3] - t[0]) as f64 * period * 1e-6;
+        assert!(
+            span <= wall_ms,
+            "forward {f:.3} ms + inverse {i:.3} ms, stamped span {span:.3} ms, host wall \
+             {wall_ms:.3} ms"
+        );
+        best_f = best_f.min(f);
+        best_i = best_i.min(i);
     }
     println!(
         "vkfft 32³ × 3 components on {}: forward {best_f:.3} ms, inverse {best_i:.3} ms \
@@ -408,11 +411,14 @@ fn timing_32_from_timestamps() {
 /// grids also run; the simulator does not require powers of two.
 #[test]
 fn non_power_of_two_sizes() {
+    if skip_without_gpu() {
+        return;
+    }
     for n in [12, 17] {
         let s = Setup::new(n);
         let fft = s.fft();
         let mut rng = Rng(300 + n as u64);
-        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.field(n));
+        let x: [Vec<f64>; 3] = std::array::from_fn(|_| rng.values(n * n * n));
         for (c, xc) in x.iter().enumerate() {
             s.upload_real(c, xc);
         }
@@ -427,7 +433,7 @@ fn non_power_of_two_sizes() {
         let n3 = (n * n * n) as f64;
         for (c, xc) in x.iter().enumerate() {
             let want: Vec<f64> = xc.iter().map(|a| a * n3).collect();
-            let err = rel_err_r(&s.real_out(c), &want);
+            let err = rel_err(&s.real_out(c), &want);
             println!("round trip N={n} component {c}: max rel err {err:.2e}");
             // Measured on lavapipe: ≤ 7.5e-7 (N = 17).
             assert!(err < 8e-6, "round trip N={n} c={c}: rel err {err:e}");

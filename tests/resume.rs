@@ -6,11 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn ibrod() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ibrod"));
-    c.env("XDG_RUNTIME_DIR", "/tmp");
-    c
-}
+mod common;
+use common::ibrod;
 
 const STEPS: u64 = 2000;
 

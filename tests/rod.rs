@@ -10,36 +10,8 @@ use ibrod::rod::topology::{gauss_segment_pair, link, linking_number, min_distanc
 use ibrod::rod::{Material, Rod, TwistedRing};
 use std::f64::consts::PI;
 
-/// splitmix64: deterministic, dependency-free randomness for the tests.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [-1, 1).
-    fn uni(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-    fn vec(&mut self) -> DVec3 {
-        DVec3::new(self.uni(), self.uni(), self.uni())
-    }
-    /// Random rotation, angle uniform in [0, max_angle).
-    fn rotation(&mut self, max_angle: f64) -> DQuat {
-        let axis = loop {
-            let v = self.vec();
-            let n = v.length();
-            if n > 0.1 && n < 1.0 {
-                break v / n;
-            }
-        };
-        DQuat::from_axis_angle(axis, 0.5 * (self.uni() + 1.0) * max_angle)
-    }
-}
+mod common;
+use common::Rng;
 
 /// Table 2 of the paper.
 fn table2() -> Material {

@@ -6,6 +6,8 @@ use std::f64::consts::PI;
 use std::path::Path;
 use vtkio::model::{Attribute, Attributes, DataSet, ElementType, Extent, IOBuffer, Piece, Vtk};
 
+mod common;
+
 fn import(path: &Path) -> Vtk {
     Vtk::import(path).unwrap_or_else(|e| panic!("vtkio cannot read {}: {e}", path.display()))
 }
@@ -75,27 +77,16 @@ fn read_rod(path: &Path) -> ReadRod {
     }
 }
 
-/// A closed ring of l points, radius r, whose D1 turns `turns` times about
-/// the tangent D3 on the way round; D2 = D3 × D1.
-fn ring(l: usize, r: f64, turns: f64) -> (Vec<DVec3>, Vec<DMat3>) {
-    (0..l)
-        .map(|k| {
-            let phi = 2.0 * PI * k as f64 / l as f64;
-            let theta = turns * phi;
-            let er = DVec3::new(phi.cos(), phi.sin(), 0.0);
-            let d3 = DVec3::new(-phi.sin(), phi.cos(), 0.0);
-            let d1 = theta.cos() * er + theta.sin() * DVec3::Z;
-            (r * er, DMat3::from_cols(d1, d3.cross(d1), d3))
-        })
-        .unzip()
-}
-
 #[test]
 fn closed_rod_reads_back() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("rod.vtp");
     let (l, r) = (32, 0.7);
-    let (x, triad) = ring(l, r, 2.0);
+    // D1 turns twice about the tangent D3 on the way round, from e_r to e_z.
+    let (x, triad) = common::ring(l, r, DVec3::ZERO, |phi, er| {
+        let theta = 2.0 * phi;
+        theta.cos() * er + theta.sin() * DVec3::Z
+    });
     let u: Vec<DVec3> = (0..l)
         .map(|k| DVec3::new(k as f64 * 0.1, -1.0 / 3.0, 1e-7))
         .collect();
