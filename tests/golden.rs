@@ -8,6 +8,8 @@
 //! A change that alters these outputs on purpose must say why in its
 //! commit and re-record them (the commands are in tests/golden/README.md).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -76,12 +78,7 @@ fn columns(path: &Path) -> Vec<Vec<f64>> {
 
 #[test]
 fn quick_on_the_gpu_is_within_1e5_of_what_it_was() {
-    if ibrod::device::list_adapters().is_empty() {
-        assert!(
-            std::env::var("IBROD_REQUIRE_GPU").as_deref() != Ok("1"),
-            "IBROD_REQUIRE_GPU=1 but no GPU adapter was found"
-        );
-        eprintln!("SKIPPED quick_on_the_gpu_is_within_1e5_of_what_it_was: no GPU adapter");
+    if common::skip_without_gpu() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();

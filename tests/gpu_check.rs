@@ -2,6 +2,8 @@
 //! at toy sizes on whatever adapter exists (lavapipe in CI), so everything
 //! but the hardware's numbers is proven before a GPU machine is at hand.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -12,12 +14,7 @@ fn json(path: &Path) -> serde_json::Value {
 
 #[test]
 fn gpu_check_small_writes_every_output_and_they_parse() {
-    if ibrod::device::list_adapters().is_empty() {
-        assert!(
-            std::env::var("IBROD_REQUIRE_GPU").as_deref() != Ok("1"),
-            "IBROD_REQUIRE_GPU=1 but no GPU adapter was found"
-        );
-        eprintln!("SKIPPED gpu_check_small_writes_every_output_and_they_parse: no GPU adapter");
+    if common::skip_without_gpu() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();

@@ -23,8 +23,10 @@ pub fn row_schedule(scene: &Scene) -> Schedule {
     }
 }
 
-/// Every writer of a run of `scene` in `dir`.
-pub fn for_scene(scene: &Scene, dir: &RunDir) -> Result<Vec<Box<dyn Writer>>> {
+/// Every writer of a run of `scene` in `dir`, and warnings about outputs
+/// that cannot be made here (frames without a GPU adapter: the run is worth
+/// more than its pictures, so it goes on without them and says so).
+pub fn for_scene(scene: &Scene, dir: &RunDir) -> Result<(Vec<Box<dyn Writer>>, Vec<String>)> {
     let out = &scene.output;
     let mut w: Vec<Box<dyn Writer>> = Vec::new();
     w.push(Box::new(DiagnosticsCsv::new(dir, row_schedule(scene))));
@@ -34,13 +36,16 @@ pub fn for_scene(scene: &Scene, dir: &RunDir) -> Result<Vec<Box<dyn Writer>>> {
     if out.fields_every > 0 {
         w.push(Box::new(FieldSnapshots::new(dir, out.fields_every)));
     }
+    let mut warnings = Vec::new();
     if out.frames_every > 0 {
-        let frames = Frames::new(dir.join("frames"), out.frame_size, out.frames_every, false)?;
-        w.push(Box::new(frames));
+        match Frames::new(dir.join("frames"), out.frame_size, out.frames_every, false) {
+            Ok(frames) => w.push(Box::new(frames)),
+            Err(e) => warnings.push(format!("no frames are written: {e:#}")),
+        }
     }
     w.push(Box::new(Checkpoints::new(dir, out.checkpoint_every)));
     w.push(Box::new(DiagnosticsPlot::new(dir)));
     // Last, so its final version records what the others could not write.
     w.push(Box::new(RunJson::new(dir)));
-    Ok(w)
+    Ok((w, warnings))
 }

@@ -41,9 +41,11 @@ impl Session {
         let dir = RunDir::create(out, force)?;
         let mut sim = Simulation::new(scene, fluid);
         sim.scene_key = key.into();
-        let info = RunInfo::new(key, &sim.scene, kind, sim.backend.as_ref(), end_step);
+        let mut info = RunInfo::new(key, &sim.scene, kind, sim.backend.as_ref(), end_step);
+        let (writers, warnings) = writers::for_scene(&sim.scene, &dir)?;
+        warn_all(&mut info, warnings);
         let runner = Runner {
-            writers: writers::for_scene(&sim.scene, &dir)?,
+            writers,
             checks: checks::standard(None),
             rows: writers::row_schedule(&sim.scene),
             begin: Begin::Fresh,
@@ -92,8 +94,10 @@ impl Session {
         info.adapter = sim.backend.adapter();
         info.resumed_at.push(step);
         let last_row = diagnostics::last_row_until(&run_dir.join("diagnostics.csv"), step);
+        let (writers, warnings) = writers::for_scene(&sim.scene, &run_dir)?;
+        warn_all(&mut info, warnings);
         let runner = Runner {
-            writers: writers::for_scene(&sim.scene, &run_dir)?,
+            writers,
             checks: checks::standard(last_row),
             rows: writers::row_schedule(&sim.scene),
             begin: Begin::Resumed,
@@ -197,6 +201,14 @@ fn belongs_to(h: &checkpoint::Header, info: &RunInfo, dir: &Path) -> Result<()> 
         );
     }
     Ok(())
+}
+
+/// Print and record warnings from opening a run.
+fn warn_all(info: &mut RunInfo, warnings: Vec<String>) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+        info.warnings.push(w);
+    }
 }
 
 /// The backend of a validated scene.
