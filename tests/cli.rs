@@ -431,6 +431,10 @@ fn frames_fields_paraview_plot_render_and_movie() {
             std::env::var("CI").is_err(),
             "CI installs ffmpeg, so the movie path must be tested there"
         );
+        eprintln!(
+            "SKIPPED the H.264 part of frames_fields_paraview_plot_render_and_movie: ffmpeg not found \
+             (apt-get install ffmpeg)"
+        );
     }
 }
 
