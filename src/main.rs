@@ -563,13 +563,10 @@ fn drive(session: &mut Session, end_step: u64) -> Result<()> {
     for u in &outcome.unwritten {
         eprintln!("ibrod: could not write {u}");
     }
-    match &outcome.ending {
-        Ending::Completed | Ending::Interrupted(_) => {}
-        Ending::Stopped(_) | Ending::Failed(_) if outcome.unwritten.is_empty() => {
-            eprintln!("ibrod: every output up to the stop was written to {dir}");
-        }
-        Ending::Stopped(_) | Ending::Failed(_) => {
-            eprintln!("ibrod: every other output up to the stop was written to {dir}")
+    if !matches!(outcome.ending, Ending::Completed) {
+        eprintln!("ibrod: kept in {dir}:");
+        for k in &outcome.kept {
+            eprintln!("  {k}");
         }
     }
     if outcome.is_completed() && !outcome.unwritten.is_empty() {

@@ -393,4 +393,10 @@ impl crate::run::Writer for Checkpoints {
         }
         Ok(())
     }
+
+    fn kept(&self) -> Option<String> {
+        list(&self.run)
+            .first()
+            .map(|(s, _)| format!("{}: newest at step {s}", dir(&self.run).display()))
+    }
 }

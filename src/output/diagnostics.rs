@@ -156,4 +156,9 @@ impl Writer for DiagnosticsCsv {
         self.last = Some(d.step);
         Ok(())
     }
+
+    fn kept(&self) -> Option<String> {
+        self.last
+            .map(|s| format!("{}: rows to step {s}", self.path.display()))
+    }
 }

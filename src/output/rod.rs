@@ -140,4 +140,9 @@ impl Writer for RodSnapshots {
         self.last = Some(step);
         Ok(())
     }
+
+    fn kept(&self) -> Option<String> {
+        self.last
+            .map(|s| format!("{}: snapshots to step {s}", self.dir.display()))
+    }
 }

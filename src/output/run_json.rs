@@ -8,12 +8,15 @@ use std::path::{Path, PathBuf};
 
 pub struct RunJson {
     path: PathBuf,
+    /// The status of the last record written.
+    written: Option<String>,
 }
 
 impl RunJson {
     pub fn new(dir: &RunDir) -> RunJson {
         RunJson {
             path: dir.join("run.json"),
+            written: None,
         }
     }
 }
@@ -58,7 +61,26 @@ impl Writer for RunJson {
         Ok(())
     }
 
+    /// The final record matters most when the disk is full: if the atomic
+    /// rewrite cannot get space for its temporary, rewrite in place (the old
+    /// file's space is freed first).
     fn finish(&mut self, run: &Run<'_>) -> Result<()> {
-        write(&self.path, run.info)
+        write(&self.path, run.info).or_else(|e| {
+            let text = serde_json::to_string_pretty(run.info)? + "\n";
+            std::fs::write(&self.path, text).map_err(|_| e)
+        })?;
+        self.written = Some(run.info.status.to_string());
+        Ok(())
+    }
+
+    fn kept(&self) -> Option<String> {
+        let status = self.written.as_deref()?;
+        let short: String = status.chars().take(60).collect();
+        let more = if short.len() < status.len() {
+            "…"
+        } else {
+            ""
+        };
+        Some(format!("{}: status {short}{more}", self.path.display()))
     }
 }

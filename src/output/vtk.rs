@@ -14,8 +14,8 @@
 
 use anyhow::{Context, Result, bail, ensure};
 use glam::{DMat3, DVec3};
-use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::fs;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use vtkio::model::{
     Attribute, Attributes, ByteOrder, DataArray, DataSet, ElementType, Extent, IOBuffer,
@@ -139,30 +139,9 @@ fn new_vtk(data: DataSet) -> Vtk {
     }
 }
 
-fn tmp_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".tmp");
-    PathBuf::from(s)
-}
-
-/// Write via `<path>.tmp` and rename, so `path` is always complete.
-fn write_atomically(
-    path: &Path,
-    body: impl FnOnce(&mut BufWriter<File>) -> Result<()>,
-) -> Result<()> {
-    let tmp = tmp_path(path);
-    let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    let mut w = BufWriter::new(file);
-    body(&mut w).with_context(|| format!("cannot write {}", tmp.display()))?;
-    w.flush()
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
-    drop(w);
-    fs::rename(&tmp, path)
-        .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
-}
-
+/// Write via a temporary and rename, so `path` is always complete.
 fn write_vtk(path: &Path, vtk: Vtk) -> Result<()> {
-    write_atomically(path, |w| {
+    crate::output::write_atomically(path, |w| {
         vtk.write_xml(w).map_err(|e| anyhow::anyhow!("{e}"))
     })
 }
@@ -364,7 +343,7 @@ impl PvdWriter {
     }
 
     fn write(&self) -> Result<()> {
-        write_atomically(&self.path, |w| {
+        crate::output::write_atomically(&self.path, |w| {
             writeln!(w, r#"<?xml version="1.0"?>"#)?;
             writeln!(
                 w,

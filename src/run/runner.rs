@@ -50,6 +50,11 @@ pub trait Writer {
     fn finish(&mut self, _run: &Run<'_>) -> Result<()> {
         Ok(())
     }
+    /// What it has written so far, for the message after a stop
+    /// ("diagnostics.csv: rows to step 300"); None when nothing to say.
+    fn kept(&self) -> Option<String> {
+        None
+    }
 }
 
 /// How a call to [`Runner::run`] ended.
@@ -67,6 +72,8 @@ pub struct Outcome {
     pub ending: Ending,
     /// Outputs whose final write failed ("diagnostics.png: …").
     pub unwritten: Vec<String>,
+    /// What each writer kept, in registration order.
+    pub kept: Vec<String>,
 }
 
 impl Ending {
@@ -177,7 +184,12 @@ impl Runner {
             }
         }
         info.unwritten.clone_from(&unwritten);
-        Outcome { ending, unwritten }
+        let kept = self.writers.iter().filter_map(|w| w.kept()).collect();
+        Outcome {
+            ending,
+            unwritten,
+            kept,
+        }
     }
 
     /// Open every writer's files; on a fresh run, write step 0.
