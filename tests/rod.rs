@@ -837,3 +837,194 @@ fn crossing_detector_fires_on_a_crossing_and_not_on_a_near_contact() {
     );
     assert_eq!(crossing(f64::NAN, 3.0), None);
 }
+
+// ------------------------------------------ cell-list distances, parallel writhe
+
+/// The definition of `min_distance`, written out here as the reference the
+/// cell list must match bit for bit.
+fn min_distance_by_definition(x: &[DVec3], skip: usize) -> f64 {
+    let l = x.len();
+    let mut m = f64::INFINITY;
+    for i in 0..l {
+        for j in i + 1..l {
+            if (j - i).min(l - (j - i)) > skip {
+                m = m.min(x[i].distance_squared(x[j]));
+            }
+        }
+    }
+    m.sqrt()
+}
+
+fn between_by_definition(a: &[DVec3], b: &[DVec3]) -> f64 {
+    let mut m = f64::INFINITY;
+    for p in a {
+        for q in b {
+            m = m.min(p.distance_squared(*q));
+        }
+    }
+    m.sqrt()
+}
+
+/// Point sets the cell list could get wrong: smooth and rough rods, a rod
+/// pinched into contact, a random walk, a uniform cloud, a tight cluster
+/// far from the origin, duplicated points.
+fn awkward_point_sets() -> Vec<(String, Vec<DVec3>)> {
+    let mut rng = Rng(0xD157);
+    let mut sets = Vec::new();
+    for (l, seed) in [(64, 1), (257, 2), (1500, 3)] {
+        sets.push((format!("smooth {l}"), smooth_random_rod(l, seed).x));
+        sets.push((format!("rough {l}"), rough_random_rod(l, seed).x));
+    }
+    let mut pinched = ring(400, 3, 0.0).build(table2()).x;
+    let c = pinched[300];
+    pinched[100] = c + DVec3::new(1e-9, 0.0, 0.0);
+    sets.push(("pinched".into(), pinched));
+    let mut walk = vec![DVec3::ZERO];
+    for _ in 1..3000 {
+        let step = 0.1 * rng.vec();
+        walk.push(*walk.last().unwrap() + step);
+    }
+    sets.push(("random walk".into(), walk));
+    sets.push(("cloud".into(), (0..800).map(|_| 3.0 * rng.vec()).collect()));
+    let far = DVec3::new(1e6, -3e5, 7e5);
+    sets.push((
+        "far cluster".into(),
+        (0..500).map(|_| far + 1e-4 * rng.vec()).collect(),
+    ));
+    let mut dup: Vec<DVec3> = (0..300).map(|_| rng.vec()).collect();
+    dup[250] = dup[10];
+    sets.push(("duplicate".into(), dup));
+    sets
+}
+
+#[test]
+fn min_distance_cell_list_equals_the_definition_bitwise() {
+    for (name, x) in awkward_point_sets() {
+        let l = x.len();
+        for skip in [0, 1, 3, 8, 40, l / 2 - 1, l / 2] {
+            let want = min_distance_by_definition(&x, skip);
+            let got = min_distance(&x, skip);
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "{name}, l = {l}, skip = {skip}: {got:e} vs {want:e}"
+            );
+            assert_eq!(
+                ibrod::rod::topology::min_distance_exhaustive(&x, skip).to_bits(),
+                want.to_bits()
+            );
+        }
+    }
+}
+
+#[test]
+fn min_distance_skips_non_finite_points_like_the_definition() {
+    let mut x = smooth_random_rod(300, 9).x;
+    x[17] = DVec3::new(f64::NAN, 0.0, 0.0);
+    x[200] = DVec3::new(0.0, f64::INFINITY, 0.0);
+    x[201] = DVec3::new(1e300, -1e300, 0.0);
+    for skip in [0, 5, 149] {
+        let want = min_distance_by_definition(&x, skip);
+        assert_eq!(
+            min_distance(&x, skip).to_bits(),
+            want.to_bits(),
+            "skip {skip}"
+        );
+        assert!(want.is_finite());
+    }
+}
+
+#[test]
+fn min_distance_between_equals_the_definition_bitwise() {
+    use ibrod::rod::topology::min_distance_between;
+    let a = smooth_random_rod(700, 21).x;
+    let mut rng = Rng(77);
+    let mut cases: Vec<(&str, Vec<DVec3>)> = vec![
+        // Interpenetrating (same ring, other perturbation) and just apart.
+        ("overlapping", smooth_random_rod(650, 22).x),
+        (
+            "shifted 0.05",
+            a.iter().map(|p| *p + DVec3::new(0.0, 0.0, 0.05)).collect(),
+        ),
+        // 10⁴ spacings away: the search grows through several passes.
+        (
+            "far",
+            a.iter()
+                .map(|p| *p + DVec3::new(150.0, -80.0, 40.0))
+                .collect(),
+        ),
+        ("cloud", (0..900).map(|_| 4.0 * rng.vec()).collect()),
+        ("one point", vec![DVec3::new(0.3, 0.1, -0.2)]),
+    ];
+    let mut touching = smooth_random_rod(500, 23).x;
+    touching[123] = a[456];
+    cases.push(("touching", touching));
+    for (name, b) in &cases {
+        let want = between_by_definition(&a, b);
+        let got = min_distance_between(&a, b);
+        assert_eq!(got.to_bits(), want.to_bits(), "{name}: {got:e} vs {want:e}");
+        // Symmetric: the same set of squared distances.
+        assert_eq!(
+            min_distance_between(b, &a).to_bits(),
+            want.to_bits(),
+            "{name}"
+        );
+    }
+    assert_eq!(min_distance_between(&a, &cases[5].1), 0.0);
+    assert_eq!(min_distance_between(&a, &[]), f64::INFINITY);
+    // A copy translated by 0.05 along z: each point's own image is 0.05 away
+    // (to round-off), a neighbour's image where the rod climbs is closer.
+    let d = min_distance_between(&a, &cases[1].1);
+    assert!(d > 0.0 && d <= 0.05 + 1e-15, "{d}");
+    // Far: the rods are at least |offset| - 2·(ring size ≈ 3.8) apart.
+    let d = min_distance_between(&a, &cases[2].1);
+    assert!(d > 170.0 - 8.0 && d < 180.0, "{d}");
+}
+
+/// The writhe sums exactly the terms `gauss_segment_pair` gives, in the
+/// same order (rows in i, each row in j): its shared-vector shortcut changes
+/// no bit.
+#[test]
+fn writhe_equals_the_ordered_gauss_sum_bitwise() {
+    for (l, seed) in [(4, 1), (5, 2), (64, 3), (501, 4)] {
+        let x = rough_random_rod(l, seed).x;
+        let rows: Vec<f64> = (0..l)
+            .map(|i| {
+                let jmax = if i == 0 { l - 1 } else { l };
+                (i + 2..jmax)
+                    .map(|j| gauss_segment_pair(x[i], x[(i + 1) % l], x[j], x[(j + 1) % l]))
+                    .sum::<f64>()
+            })
+            .collect();
+        let want = 2.0 * rows.iter().sum::<f64>();
+        assert_eq!(writhe(&x).to_bits(), want.to_bits(), "l = {l}");
+    }
+}
+
+/// Bitwise the same on 1, 2, 3 and 8 threads (the reductions are exact
+/// minima or sums in a fixed order).
+#[test]
+fn topology_does_not_depend_on_the_thread_count() {
+    use ibrod::rod::topology::min_distance_between;
+    let rod = smooth_random_rod(900, 5);
+    let other = rough_random_rod(400, 6).x;
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                [
+                    writhe(&rod.x),
+                    link(&rod),
+                    min_distance(&rod.x, 8),
+                    min_distance_between(&rod.x, &other),
+                ]
+                .map(f64::to_bits)
+            })
+    };
+    let one = run(1);
+    for threads in [2, 3, 8] {
+        assert_eq!(run(threads), one, "{threads} threads");
+    }
+}

@@ -112,7 +112,13 @@ pub fn linking_number(a: &[DVec3], b: &[DVec3]) -> f64 {
 ///
 /// Exact Gauss double integral of the polygon: 2 Σ_{i<j} over non-adjacent
 /// segment pairs (adjacent pairs are coplanar and contribute 0). O(l²),
-/// parallel over rows.
+/// parallel over rows; each row is summed serially in j order and the rows
+/// in i order, so the value does not depend on the thread count.
+///
+/// Each term is [`gauss_segment_pair`] evaluated with exactly its floating
+/// point operations, but the vectors X_j − X_i, X_j − X_{i+1} and their
+/// lengths, which the pair (i, j) shares with (i, j − 1), are computed once
+/// per j instead of twice: the same bits, a third of the square roots.
 pub fn writhe(x: &[DVec3]) -> f64 {
     let l = x.len();
     if l < 4 {
@@ -124,8 +130,30 @@ pub fn writhe(x: &[DVec3]) -> f64 {
             let (p1, p2) = (x[i], x[(i + 1) % l]);
             // j from i+2 up to the segment before i-1 (cyclically), each pair once.
             let jmax = if i == 0 { l - 1 } else { l };
+            // (r13, |r13|, r23, |r23|) of the pair about to be summed: the
+            // previous pair's (r14, |r14|, r24, |r24|).
+            let at = |p: DVec3| {
+                let (a, b) = (p - p1, p - p2);
+                (a, a.length(), b, b.length())
+            };
+            let mut near = None;
             (i + 2..jmax)
-                .map(|j| gauss_segment_pair(p1, p2, x[j], x[(j + 1) % l]))
+                .map(|j| {
+                    let far = at(x[(j + 1) % l]);
+                    let (r13, l13, r23, l23) = near.unwrap_or_else(|| at(x[j]));
+                    let (r14, l14, r24, l24) = far;
+                    near = Some(far);
+                    // triangle_solid_angle(r13, r23, r24) and (r13, r24, r14),
+                    // term by term.
+                    let d13_24 = r13.dot(r24);
+                    let num1 = r13.dot(r23.cross(r24));
+                    let den1 =
+                        l13 * l23 * l24 + r13.dot(r23) * l24 + d13_24 * l23 + r23.dot(r24) * l13;
+                    let num2 = r13.dot(r24.cross(r14));
+                    let den2 =
+                        l13 * l24 * l14 + d13_24 * l14 + r13.dot(r14) * l24 + r24.dot(r14) * l13;
+                    (2.0 * num1.atan2(den1) + 2.0 * num2.atan2(den2)) / (4.0 * PI)
+                })
                 .sum::<f64>()
         })
         .collect();
@@ -138,9 +166,87 @@ pub fn link(rod: &Rod) -> f64 {
     twist(rod) + writhe(&rod.x)
 }
 
+/// Below this many points the O(l²) loop is cheaper than building a cell list.
+const EXHAUSTIVE_BELOW: usize = 64;
+
+/// Relative margin of a cell's side over the distance it must capture: the
+/// cell coordinates (p − origin)/side carry a rounding error of a few ε times
+/// |p − origin|/side ≤ [`MAX_CELLS_PER_AXIS`], about 2e-7 cells at most, so
+/// two points whose computed distance is at most the target always land in
+/// the same or adjacent cells.
+const CELL_MARGIN: f64 = 1e-6;
+
+/// Beyond this many cells along an axis (points spread far wider than the
+/// distance sought, or non-finite extents) the margin above no longer holds;
+/// the exhaustive loop answers instead.
+const MAX_CELLS_PER_AXIS: f64 = 1e9;
+
 /// Minimum |X_i - X_j| over pairs whose index distance (mod l) exceeds `skip`.
 /// Returns +∞ when no such pair exists.
+///
+/// Exact, and bitwise equal to the O(l²) loop over all pairs (the minimum of
+/// the same `distance_squared` values, one square root at the end), in
+/// O(l · skip) for a resolved rod: any allowed pair, e.g. (i, i + skip + 1),
+/// bounds the answer by U, so with points binned in cubes of side U (a
+/// uniform grid, keys sorted) every pair at distance ≤ U lies in the same or
+/// adjacent cubes and the 27-cube neighbourhoods hold the minimum. The
+/// bound is the least chord over skip + 1 segments, so a cube holds O(skip)
+/// points per strand passing through it. Non-finite points (which the O(l²)
+/// loop never picks) and degenerate spreads fall back to that loop.
 pub fn min_distance(x: &[DVec3], skip: usize) -> f64 {
+    let l = x.len();
+    // The largest cyclic index distance is ⌊l/2⌋.
+    if l / 2 <= skip {
+        return f64::INFINITY;
+    }
+    if l < EXHAUSTIVE_BELOW || !x.iter().all(|p| p.is_finite()) {
+        return min_distance_exhaustive(x, skip);
+    }
+    let k = skip + 1;
+    let bound = (0..l)
+        .into_par_iter()
+        .map(|i| x[i].distance_squared(x[(i + k) % l]))
+        .reduce(|| f64::INFINITY, f64::min);
+    if bound == 0.0 {
+        return 0.0;
+    }
+    let Some(grid) = CellList::new(x, bound.sqrt()) else {
+        return min_distance_exhaustive(x, skip);
+    };
+    let far = |i: usize, j: usize| {
+        let d = i.abs_diff(j);
+        d.min(l - d) > skip
+    };
+    let cells = &grid.cells;
+    (0..cells.len())
+        .into_par_iter()
+        .map(|ci| {
+            let mut m = f64::INFINITY;
+            let own = grid.members(ci);
+            for cj in grid.neighbours(cells[ci].0) {
+                // Each unordered pair of cells once; within a cell, i < j.
+                if cj < ci {
+                    continue;
+                }
+                let other = grid.members(cj);
+                for (a, &i) in own.iter().enumerate() {
+                    let rest = if cj == ci { &other[a + 1..] } else { other };
+                    for &j in rest {
+                        if far(i, j) {
+                            m = m.min(x[i].distance_squared(x[j]));
+                        }
+                    }
+                }
+            }
+            m
+        })
+        .reduce(|| f64::INFINITY, f64::min)
+        .sqrt()
+}
+
+/// The O(l²) definition of [`min_distance`], which the cell list reproduces
+/// bit for bit; also its answer for small or degenerate inputs.
+pub fn min_distance_exhaustive(x: &[DVec3], skip: usize) -> f64 {
     let l = x.len();
     (0..l)
         .into_par_iter()
@@ -156,6 +262,148 @@ pub fn min_distance(x: &[DVec3], skip: usize) -> f64 {
         })
         .reduce(|| f64::INFINITY, f64::min)
         .sqrt()
+}
+
+/// Minimum |A_i − B_j| over all pairs, between two rods (or any two point
+/// sets); +∞ when either is empty. Exact, bitwise equal to the O(|A| |B|)
+/// loop, and in about O(|A| + |B|) per pass: B is binned in cubes of side
+/// s, each point of A searches its 27 neighbour cubes, and the answer is
+/// final once it is ≤ s (no pair farther than s can beat it); otherwise s
+/// grows fourfold. s starts at the mean spacing of consecutive points, so
+/// rods in contact finish in the first pass and distant ones after
+/// log₄(distance / spacing) cheap passes.
+pub fn min_distance_between(a: &[DVec3], b: &[DVec3]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return f64::INFINITY;
+    }
+    let finite = |v: &[DVec3]| v.iter().all(|p| p.is_finite());
+    if a.len() * b.len() < EXHAUSTIVE_BELOW * EXHAUSTIVE_BELOW || !finite(a) || !finite(b) {
+        return min_distance_between_exhaustive(a, b);
+    }
+    let (lo, hi) = bounds(a.iter().chain(b));
+    let extent = (hi - lo).max_element();
+    if extent == 0.0 {
+        return 0.0;
+    }
+    let path = |v: &[DVec3]| v.windows(2).map(|w| w[0].distance(w[1])).sum::<f64>();
+    let spacing = (path(a) + path(b)) / (a.len() + b.len() - 2).max(1) as f64;
+    let mut s = spacing.max(extent / MAX_CELLS_PER_AXIS);
+    loop {
+        let Some(grid) = CellList::new(b, s) else {
+            return min_distance_between_exhaustive(a, b);
+        };
+        let m = a
+            .par_iter()
+            .map(|&p| {
+                let mut m = f64::INFINITY;
+                for c in grid.neighbours(grid.key(p)) {
+                    for &j in grid.members(c) {
+                        m = m.min(p.distance_squared(b[j]));
+                    }
+                }
+                m
+            })
+            .reduce(|| f64::INFINITY, f64::min);
+        // Once s spans every point, all pairs were searched.
+        if m <= s * s || s > extent {
+            return m.sqrt();
+        }
+        s *= 4.0;
+    }
+}
+
+/// The O(|A| |B|) definition of [`min_distance_between`].
+pub fn min_distance_between_exhaustive(a: &[DVec3], b: &[DVec3]) -> f64 {
+    a.par_iter()
+        .map(|&p| {
+            b.iter()
+                .map(|&q| p.distance_squared(q))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .reduce(|| f64::INFINITY, f64::min)
+        .sqrt()
+}
+
+fn bounds<'a>(points: impl Iterator<Item = &'a DVec3>) -> (DVec3, DVec3) {
+    points.fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    )
+}
+
+/// Points binned in a uniform grid of cubes: `order` lists point indices
+/// grouped by cube, `cells` the occupied cubes (key, start, end) sorted by
+/// key, so a cube is found by binary search and the layout, hence every
+/// loop over it, is the same on every run.
+struct CellList {
+    origin: DVec3,
+    side: f64,
+    cells: Vec<([i64; 3], usize, usize)>,
+    order: Vec<usize>,
+}
+
+impl CellList {
+    /// Cubes of side `reach` · (1 + margin), so that pairs at computed
+    /// distance ≤ `reach` are in adjacent cubes; `None` when that many
+    /// cubes per axis would break the rounding argument of [`CELL_MARGIN`].
+    fn new(x: &[DVec3], reach: f64) -> Option<CellList> {
+        let side = reach * (1.0 + CELL_MARGIN);
+        let (lo, hi) = bounds(x.iter());
+        let extent = (hi - lo).max_element();
+        if !(side > 0.0 && extent / side <= MAX_CELLS_PER_AXIS) {
+            return None;
+        }
+        let mut grid = CellList {
+            origin: lo,
+            side,
+            cells: Vec::new(),
+            order: Vec::new(),
+        };
+        let mut keyed: Vec<([i64; 3], usize)> = x
+            .par_iter()
+            .enumerate()
+            .map(|(i, &p)| (grid.key(p), i))
+            .collect();
+        // Keys with their index are distinct: the unstable sort is deterministic.
+        keyed.par_sort_unstable();
+        grid.order = keyed.iter().map(|&(_, i)| i).collect();
+        let mut start = 0;
+        for k in 1..=keyed.len() {
+            if k == keyed.len() || keyed[k].0 != keyed[start].0 {
+                grid.cells.push((keyed[start].0, start, k));
+                start = k;
+            }
+        }
+        Some(grid)
+    }
+
+    /// The cube of `p`; cubes beyond the grid's points just hold nothing.
+    fn key(&self, p: DVec3) -> [i64; 3] {
+        let c = ((p - self.origin) / self.side).floor();
+        // Saturating casts: a far query point gets a far (empty) key.
+        [c.x as i64, c.y as i64, c.z as i64]
+    }
+
+    fn members(&self, cell: usize) -> &[usize] {
+        let (_, a, b) = self.cells[cell];
+        &self.order[a..b]
+    }
+
+    /// Indices into `cells` of the occupied cubes among the 27 around `key`.
+    fn neighbours(&self, key: [i64; 3]) -> impl Iterator<Item = usize> + '_ {
+        (-1..=1i64).flat_map(move |dz| {
+            (-1..=1i64).flat_map(move |dy| {
+                (-1..=1i64).filter_map(move |dx| {
+                    let k = [
+                        key[0].saturating_add(dx),
+                        key[1].saturating_add(dy),
+                        key[2].saturating_add(dz),
+                    ];
+                    self.cells.binary_search_by(|c| c.0.cmp(&k)).ok()
+                })
+            })
+        })
+    }
 }
 
 /// A topology change between two states of the same rod: Lk is an integer
