@@ -142,14 +142,14 @@ pub fn create(
         )?))
     };
     match kind {
-        BackendKind::Cpu => Ok(Box::new(crate::fluid::CpuFluid::new(params))),
+        BackendKind::Cpu => Ok(Box::new(crate::fluid::CpuFluid::try_new(params)?)),
         BackendKind::Gpu => open_gpu(),
         BackendKind::Auto => {
             // An explicitly named adapter means the user wants the GPU.
             if name.is_some() || crate::gpu::context::hardware_available() {
                 open_gpu()
             } else {
-                Ok(Box::new(crate::fluid::CpuFluid::new(params)))
+                Ok(Box::new(crate::fluid::CpuFluid::try_new(params)?))
             }
         }
     }

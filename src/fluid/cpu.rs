@@ -19,7 +19,128 @@ pub struct CpuFluid {
     fb: VectorField,
 }
 
+/// Bytes the CPU backend holds for an n³ grid, counted from what
+/// [`CpuFluid::new`] allocates: u and f_b (3 f64 components each), the
+/// solver's three half spectra and the FFT's intermediate half spectrum
+/// (complex f64, (n/2 + 1) n² each), per-thread FFT scratch (a z-plane of
+/// (n/2 + 1) n complex values plus a 1-D transform's scratch, bounded here
+/// by 4n) and the per-axis symbols. Snapshots and checkpoints copy u on top
+/// of this only while they are written; they are not counted.
+pub fn required_bytes(n: usize, threads: usize) -> u64 {
+    let n = n as u64;
+    let nh = n / 2 + 1;
+    let field = 3 * 8 * n * n * n;
+    let spectrum = 16 * nh * n * n;
+    let chunks = (threads as u64).clamp(1, n.max(1));
+    let scratch = chunks * 16 * (n * nh + 4 * n);
+    2 * field + 4 * spectrum + scratch + 2 * 8 * n
+}
+
+/// Refuse a grid whose CPU arrays would not fit in `available` bytes (the
+/// memory the machine can still give, `None` when unknown: then nothing is
+/// refused), naming both numbers and the largest grid that fits, as the GPU
+/// backend's check does.
+pub fn check_memory(n: usize, threads: usize, available: Option<u64>) -> anyhow::Result<()> {
+    let Some(available) = available else {
+        return Ok(());
+    };
+    let need = required_bytes(n, threads);
+    if need <= available {
+        return Ok(());
+    }
+    let fit = (3..=10)
+        .map(|k| 1usize << k)
+        .filter(|&m| m < n && required_bytes(m, threads) <= available)
+        .last();
+    let advice = match fit {
+        Some(m) => format!(
+            "the largest grid that fits is {m}³ ({}): lower domain.cells, free memory, or use --backend gpu",
+            human_bytes(required_bytes(m, threads))
+        ),
+        None => "not even an 8³ grid fits: free memory first".to_owned(),
+    };
+    anyhow::bail!(
+        "a {n}³ grid needs {} on the CPU backend (u and f_b in f64, four half spectra, FFT scratch for {threads} threads), \
+         but this machine has {} available; {advice}",
+        human_bytes(need),
+        human_bytes(available),
+    )
+}
+
+/// "12.3 GiB (13207024435 bytes)": readable, and exact for scripts.
+fn human_bytes(b: u64) -> String {
+    let gib = b as f64 / (1u64 << 30) as f64;
+    if gib >= 1.0 {
+        format!("{gib:.1} GiB ({b} bytes)")
+    } else {
+        format!("{:.1} MiB ({b} bytes)", b as f64 / 1048576.0)
+    }
+}
+
+/// Memory this process can still allocate: `IBROD_MEMORY_AVAILABLE` (bytes)
+/// when set (tests; machines whose limits the kernel files below do not
+/// show), else MemAvailable of /proc/meminfo, lowered to what is left under
+/// a cgroup v2 memory limit (containers see the host's meminfo). `None`
+/// where none of these can be read (not Linux): then nothing is refused.
+pub fn available_memory() -> anyhow::Result<Option<u64>> {
+    if let Ok(v) = std::env::var("IBROD_MEMORY_AVAILABLE") {
+        let bytes = v.trim().parse::<u64>().map_err(|_| {
+            anyhow::anyhow!(
+                "IBROD_MEMORY_AVAILABLE = {v:?}: must be a whole number of bytes; unset it to use /proc/meminfo"
+            )
+        })?;
+        return Ok(Some(bytes));
+    }
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        t.lines()
+            .find_map(|l| l.strip_prefix("MemAvailable:"))
+            .and_then(|v| v.trim().strip_suffix("kB"))
+            .and_then(|v| v.trim().parse::<u64>().ok())
+            .map(|kb| kb * 1024)
+    });
+    let read = |f: &str| {
+        std::fs::read_to_string(format!("/sys/fs/cgroup/{f}"))
+            .ok()
+            .and_then(|s| s.trim().parse::<u64>().ok())
+    };
+    // "max" (no limit) does not parse and leaves the cgroup out. Page cache
+    // ("file" in memory.stat) counts in memory.current but is given back on
+    // demand, so it is not taken as used.
+    let file_cache = std::fs::read_to_string("/sys/fs/cgroup/memory.stat")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("file "))
+                .and_then(|v| v.trim().parse::<u64>().ok())
+        })
+        .unwrap_or(0);
+    let cgroup = read("memory.max").map(|max| {
+        let used = read("memory.current")
+            .unwrap_or(0)
+            .saturating_sub(file_cache);
+        max.saturating_sub(used)
+    });
+    Ok(match (meminfo, cgroup) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    })
+}
+
 impl CpuFluid {
+    /// [`CpuFluid::new`] after checking that the grid fits in the memory
+    /// available ([`check_memory`]), so an oversized grid is a clear error
+    /// instead of an abort in the allocator.
+    pub fn try_new(params: FluidParams) -> anyhow::Result<Self> {
+        check_memory(
+            params.grid.n,
+            rayon::current_num_threads(),
+            available_memory()?,
+        )?;
+        Ok(Self::new(params))
+    }
+
+    /// Allocates without checking the memory (tests and small grids);
+    /// user-facing paths go through [`CpuFluid::try_new`].
     pub fn new(params: FluidParams) -> Self {
         let u = VectorField::zeros(&params.grid);
         let fb = VectorField::zeros(&params.grid);
