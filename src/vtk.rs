@@ -29,9 +29,9 @@ pub struct RodSnapshot<'a> {
     pub x: &'a [DVec3],
     /// Triads; columns are D1, D2, D3.
     pub triad: &'a [DMat3],
-    /// Velocity U_k (optional point data).
+    /// Velocity U_k; `None` is written as zeros (a rod at rest).
     pub u: Option<&'a [DVec3]>,
-    /// Angular velocity W_k (optional point data).
+    /// Angular velocity W_k; `None` is written as zeros (a rod at rest).
     pub w: Option<&'a [DVec3]>,
     /// Reference spacing Δs of the material parameter.
     pub ds: f64,
@@ -169,7 +169,7 @@ fn write_vtk(path: &Path, vtk: Vtk) -> Result<()> {
 
 /// The rod as XML PolyData: one 2-point line cell per segment (l cells for a
 /// closed rod, so ParaView draws the closing segment and cell data is per
-/// segment), point data `D1`, `D2`, `D3` (and `U`, `W` when given), cell data
+/// segment), point data `D1`, `D2`, `D3`, `U`, `W` (zeros when not given), cell data
 /// `stretch` and `twist` (see [`RodSnapshot::stretch`], [`RodSnapshot::twist`]).
 /// All arrays are f64.
 pub fn write_rod_vtp(path: &Path, rod: &RodSnapshot<'_>) -> Result<()> {
@@ -183,11 +183,13 @@ pub fn write_rod_vtp(path: &Path, rod: &RodSnapshot<'_>) -> Result<()> {
         vectors("D2", flat_vec3(rod.triad.iter().map(|t| t.y_axis))),
         vectors("D3", flat_vec3(rod.triad.iter().map(|t| t.z_axis))),
     ];
-    if let Some(u) = rod.u {
-        point.push(vectors("U", flat_vec3(u.iter().copied())));
-    }
-    if let Some(w) = rod.w {
-        point.push(vectors("W", flat_vec3(w.iter().copied())));
+    // Every snapshot carries U and W, so a ParaView pipeline over the series
+    // finds them in every file. Without values (the step-0 snapshot, taken
+    // before the fluid has moved) the rod is at rest: zeros are exact.
+    let rest = vec![0.0; 3 * rod.x.len()];
+    for (name, v) in [("U", rod.u), ("W", rod.w)] {
+        let data = v.map_or_else(|| rest.clone(), |v| flat_vec3(v.iter().copied()));
+        point.push(vectors(name, data));
     }
     let cell = vec![
         scalars("stretch", rod.stretch()),

@@ -196,8 +196,9 @@ fn open_straight_rod_has_exact_stretch_and_twist() {
     let got = read_rod(&path);
     assert_eq!(got.x, x);
     assert_eq!(got.lines.0, vec![0, 1, 1, 2, 2, 3, 3, 4]);
-    assert!(array(&got.data.point, "U").is_none());
-    assert!(array(&got.data.point, "W").is_none());
+    // Without values U and W are written as zeros (a rod at rest).
+    assert_eq!(vec3s(&got.data, "U"), vec![DVec3::ZERO; l]);
+    assert_eq!(vec3s(&got.data, "W"), vec![DVec3::ZERO; l]);
     let stretch = cell_scalars(&got.data, "stretch");
     let twist = cell_scalars(&got.data, "twist");
     assert_eq!((stretch.len(), twist.len()), (l - 1, l - 1));
@@ -384,4 +385,45 @@ fn pvd_lists_files_in_order_and_resume_drops_later_entries() {
     let fresh = PvdWriter::open_existing(dir.path().join("none.pvd"), 1.0).unwrap();
     assert!(fresh.entries().is_empty());
     assert!(read_pvd(&dir.path().join("none.pvd")).is_empty());
+}
+
+/// The step-0 snapshot of a real run (written before the fluid has moved,
+/// with no rod velocity yet) has U and W like every later one, all zeros,
+/// and the step-100 one has non-zero U.
+#[test]
+fn step_zero_vtp_of_a_run_has_zero_u_and_w() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_ibrod"))
+        .args([
+            "run",
+            "quick",
+            "--backend",
+            "cpu",
+            "--steps",
+            "100",
+            "--out",
+        ])
+        .arg(&out)
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "ibrod run failed: {}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let first = read_rod(&out.join("rod").join("00000000.vtp"));
+    let l = first.x.len();
+    assert_eq!(l, 100);
+    for name in ["U", "W"] {
+        assert_eq!(vec3s(&first.data, name), vec![DVec3::ZERO; l], "{name}");
+    }
+    let later = read_rod(&out.join("rod").join("00000100.vtp"));
+    let u = vec3s(&later.data, "U");
+    assert_eq!(u.len(), l);
+    assert!(
+        u.iter().any(|v| v.length() > 0.0),
+        "U at step 100 is all zero"
+    );
 }
