@@ -6,7 +6,10 @@
 //! font-kit are needed.
 
 use anyhow::{Context, Result, anyhow, bail};
+use plotters::coord::ranged1d::{BoldPoints, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use std::collections::HashSet;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -22,6 +25,10 @@ pub const REQUIRED_COLUMNS: [&str; 8] = [
     "link",
     "min_distance",
 ];
+
+/// Colours of the Tw and Lk lines (public so tests can find them in the PNG).
+pub const TW_COLOR: RGBColor = RGBColor(220, 0, 0);
+pub const LK_COLOR: RGBColor = RGBColor(120, 210, 120);
 
 const WIDTH: u32 = 1400;
 const HEIGHT: u32 = 1000;
@@ -69,6 +76,9 @@ impl Table {
 struct Series {
     label: &'static str,
     color: RGBColor,
+    /// Stroke width in pixels; series are drawn in order, so a wide one
+    /// drawn first shows as a band around a thin one that coincides with it.
+    width: u32,
     points: Vec<(f64, f64)>,
 }
 
@@ -159,12 +169,13 @@ fn panels(table: &Table) -> Result<Vec<Panel>> {
     let s = |label, color, points| Series {
         label,
         color,
+        width: 2,
         points,
     };
     Ok(vec![
         Panel {
             title: "Energy",
-            y_desc: "energy",
+            y_desc: "energy [erg]",
             series: vec![
                 s("elastic", RED, finite_points(t, col("elastic_energy")?)),
                 s("kinetic", BLUE, finite_points(t, col("kinetic_energy")?)),
@@ -172,16 +183,21 @@ fn panels(table: &Table) -> Result<Vec<Panel>> {
         },
         Panel {
             title: "Twist, writhe, link",
-            y_desc: "Tw, Wr, Lk",
+            y_desc: "Tw, Wr, Lk [turns]",
+            // Lk = Tw + Wr equals Tw while the rod is planar (Wr = 0): Lk goes
+            // first as a wide pale band, Tw on top of it stays visible.
             series: vec![
-                s("Tw", RED, finite_points(t, col("twist")?)),
+                Series {
+                    width: 7,
+                    ..s("Lk", LK_COLOR, finite_points(t, col("link")?))
+                },
                 s("Wr", BLUE, finite_points(t, col("writhe")?)),
-                s("Lk", RGBColor(0, 140, 0), finite_points(t, col("link")?)),
+                s("Tw", TW_COLOR, finite_points(t, col("twist")?)),
             ],
         },
         Panel {
             title: "Minimum self-distance",
-            y_desc: "distance",
+            y_desc: "distance [cm]",
             series: vec![s(
                 "min distance",
                 RGBColor(120, 0, 160),
@@ -232,19 +248,91 @@ fn finite_runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
         .collect()
 }
 
-/// A tick label; `span` is the axis length, below whose 1e-9 a value is 0
-/// (key points like 1.39e-17 are rounding noise of a tick at zero).
-fn tick(v: f64, span: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 || a < 1e-9 * span {
-        "0".into()
-    } else if !(1e-3..1e5).contains(&a) {
-        format!("{v:.2e}")
-    } else {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_owned()
+/// Labelled ticks per axis (plotters' default, stated so that
+/// [`TickFormat::for_axis`] sees the ticks the mesh draws).
+const LABELS: usize = 11;
+
+/// How an axis writes its tick labels: with as few digits as keep every
+/// label distinct and within 0.1 % of a tick step of its value, so a tiny
+/// range (a min-distance of 1.3954 varying in the 7th digit) gets labels
+/// like 1.395401, 1.395402 rather than 1.3954 repeated.
+#[derive(Clone, Copy, Debug)]
+pub struct TickFormat {
+    /// Axis length; |v| below 1e-9 of it is rounding noise of a tick at 0.
+    span: f64,
+    /// Scientific notation, for values from 1e5 up or below 1e-3.
+    scientific: bool,
+    /// Digits after the decimal point (of the mantissa when scientific).
+    digits: usize,
+}
+
+impl TickFormat {
+    /// The format for an axis over `range` with at most `labels` ticks,
+    /// at the tick positions plotters chooses for them.
+    pub fn for_axis(range: Range<f64>, labels: usize) -> TickFormat {
+        let ticks = tick_values(range.clone(), labels);
+        let span = range.end - range.start;
+        let scale = ticks.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let scientific = scale > 0.0 && !(1e-3..1e5).contains(&scale);
+        let step = ticks
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let close = |f: &TickFormat, v: f64| {
+            !step.is_finite()
+                || f.label(v)
+                    .parse::<f64>()
+                    .is_ok_and(|p| (p - v).abs() <= 1e-3 * step)
+        };
+        let mut f = TickFormat {
+            span,
+            scientific,
+            digits: 0,
+        };
+        while f.digits < 17 {
+            let labels: Vec<String> = ticks.iter().map(|&v| f.label(v)).collect();
+            let distinct = labels.iter().collect::<HashSet<_>>().len() == labels.len();
+            if distinct && ticks.iter().all(|&v| close(&f, v)) {
+                break;
+            }
+            f.digits += 1;
+        }
+        f
     }
+
+    pub fn label(&self, v: f64) -> String {
+        if v == 0.0 || v.abs() < 1e-9 * self.span {
+            return "0".into();
+        }
+        if self.scientific {
+            format!("{v:.*e}", self.digits)
+        } else {
+            let s = format!("{v:.*}", self.digits);
+            // Trailing zeros go (an injective change: labels stay distinct).
+            if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_owned()
+            } else {
+                s
+            }
+        }
+    }
+}
+
+/// The values plotters labels on an axis over `range` given `labels`.
+pub fn tick_values(range: Range<f64>, labels: usize) -> Vec<f64> {
+    if !(range.start.is_finite() && range.end.is_finite() && range.start < range.end) {
+        return Vec::new();
+    }
+    RangedCoordf64::from(range).key_points(BoldPoints(labels))
+}
+
+/// The labels of an axis over `range`, as drawn (for tests and inspection).
+pub fn tick_labels(range: Range<f64>, labels: usize) -> Vec<String> {
+    let f = TickFormat::for_axis(range.clone(), labels);
+    tick_values(range, labels)
+        .into_iter()
+        .map(|v| f.label(v))
+        .collect()
 }
 
 fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
@@ -273,19 +361,24 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
             // Headroom for the legend in the upper right corner.
             0.05 + 0.1 * panel.series.len() as f64,
         );
-        let (x_span, y_span) = (x.end - x.start, y.end - y.start);
-        let x_tick = move |v: &f64| tick(*v, x_span);
-        let y_tick = move |v: &f64| tick(*v, y_span);
+        let (xf, yf) = (
+            TickFormat::for_axis(x.clone(), LABELS),
+            TickFormat::for_axis(y.clone(), LABELS),
+        );
+        let x_tick = move |v: &f64| xf.label(*v);
+        let y_tick = move |v: &f64| yf.label(*v);
         let mut chart = ChartBuilder::on(area)
             .caption(panel.title, ("sans-serif", 26))
             .margin(14)
             .x_label_area_size(46)
-            .y_label_area_size(84)
+            .y_label_area_size(100)
             .build_cartesian_2d(x, y)?;
         chart
             .configure_mesh()
-            .x_desc("time")
+            .x_desc("time [s]")
             .y_desc(panel.y_desc)
+            .x_labels(LABELS)
+            .y_labels(LABELS)
             .x_label_formatter(&x_tick)
             .y_label_formatter(&y_tick)
             .label_style(("sans-serif", 16))
@@ -294,7 +387,7 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
             .draw()?;
         let mut any = false;
         for s in &panel.series {
-            let style = s.color.stroke_width(2);
+            let style = s.color.stroke_width(s.width);
             let mut labelled = false;
             for run in finite_runs(&s.points) {
                 any = true;
@@ -304,9 +397,9 @@ fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
                     chart.draw_series(LineSeries::new(run, style))?
                 };
                 if !labelled {
-                    let color = s.color;
+                    let (color, width) = (s.color, s.width.max(3));
                     anno.label(s.label).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+                        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width))
                     });
                     labelled = true;
                 }

@@ -110,3 +110,83 @@ fn missing_column_is_named_in_the_error() {
     let err = plot(dir.path(), "").unwrap_err();
     assert!(format!("{err:#}").contains("header"), "{err:#}");
 }
+
+// ---------------------------------------------- units, tick labels, Tw vs Lk
+
+/// A min-distance that varies only in its 7th digit (1.3954 ± 2e-7, as in
+/// a quick run) gets distinct labels, each within 0.1 % of a tick step of
+/// its tick; the format written before this gave "1.3954" on every tick.
+#[test]
+fn tick_labels_are_distinct_and_faithful_on_a_tiny_range() {
+    use ibrod::plot::{tick_labels, tick_values};
+    let cases = [
+        1.3954 - 2e-7..1.3954 + 2e-7,
+        1.394949 - 3e-9..1.394949 + 3e-9,
+        -0.05..1.25,
+        4.999999999999998 - 1e-5..5.000000000086297 + 1e-5,
+        1e-7..3e-7,
+        2e5..2e5 + 1.5,
+        -3.0..-2.9999,
+    ];
+    for range in cases {
+        let ticks = tick_values(range.clone(), 11);
+        let labels = tick_labels(range.clone(), 11);
+        assert!(ticks.len() >= 3, "{range:?}: ticks {ticks:?}");
+        let distinct: HashSet<&String> = labels.iter().collect();
+        assert_eq!(distinct.len(), labels.len(), "{range:?}: {labels:?}");
+        let step = ticks[1] - ticks[0];
+        for (v, s) in ticks.iter().zip(&labels) {
+            let parsed: f64 = s
+                .parse()
+                .unwrap_or_else(|_| panic!("{s:?} is not a number"));
+            assert!(
+                (parsed - v).abs() <= 1e-3 * step,
+                "{range:?}: label {s} for tick {v}"
+            );
+        }
+    }
+}
+
+/// Pixels of the PNG within `tol` (per channel) of `c`, in the box
+/// x0..x1, y0..y1.
+fn count_colour(path: &Path, c: [u8; 3], tol: u8, (x0, x1, y0, y1): (u32, u32, u32, u32)) -> usize {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let ch = info.color_type.samples();
+    let mut n = 0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = (y * info.width + x) as usize * ch;
+            if (0..3).all(|k| buf[i + k].abs_diff(c[k]) <= tol) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// With Wr = 0, Tw and Lk coincide; both lines must still show in the
+/// Tw/Wr/Lk panel (the upper right quarter), beyond their legend samples.
+#[test]
+fn tw_stays_visible_where_it_equals_lk() {
+    use ibrod::plot::{LK_COLOR, TW_COLOR};
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = format!("{HEADER}\n");
+    for i in 0..200 {
+        let t = i as f64 * 0.05;
+        let tw = 5.0 + 1e-3 * (t).sin();
+        writeln!(csv, "{i},{t},1,1,0.1,0,0,{tw},0,{tw},1.3954").unwrap();
+    }
+    plot(dir.path(), &csv).unwrap();
+    let png = dir.path().join("diagnostics.png");
+    let quarter = (700, 1400, 0, 500);
+    let tw = count_colour(&png, [TW_COLOR.0, TW_COLOR.1, TW_COLOR.2], 20, quarter);
+    let lk = count_colour(&png, [LK_COLOR.0, LK_COLOR.1, LK_COLOR.2], 20, quarter);
+    // A legend sample is 24 × ≤ 7 pixels; a line across the panel is
+    // hundreds of pixels long. Measured: Tw 1500, Lk 3800 pixels.
+    println!("Tw {tw} pixels, Lk {lk} pixels");
+    assert!(tw > 600, "Tw line hidden: {tw} pixels of its colour");
+    assert!(lk > 600, "Lk line hidden: {lk} pixels of its colour");
+}
