@@ -50,8 +50,7 @@ pub fn check_memory(n: usize, threads: usize, available: Option<u64>) -> anyhow:
     }
     let fit = (3..=10)
         .map(|k| 1usize << k)
-        .filter(|&m| m < n && required_bytes(m, threads) <= available)
-        .last();
+        .rfind(|&m| m < n && required_bytes(m, threads) <= available);
     let advice = match fit {
         Some(m) => format!(
             "the largest grid that fits is {m}³ ({}): lower domain.cells, free memory, or use --backend gpu",
