@@ -57,17 +57,20 @@ fn required_bytes_covers_what_the_cpu_backend_allocates() {
     // Warm rayon's pool first: its threads' own allocations are not the
     // backend's.
     let threads = rayon::current_num_threads();
-    for n in [16, 32, 64] {
+    // From 32³ up: at 16³ (350 KiB) the test harness's own allocations on
+    // other threads (a few KiB) showed in the count.
+    for n in [32, 64, 128] {
         let before = LIVE.load(Ordering::SeqCst);
         let fluid = CpuFluid::new(params(n));
         let held = (LIVE.load(Ordering::SeqCst) - before) as u64;
         drop(fluid);
         let counted = required_bytes(n, threads);
-        // Measured (2 threads): 16³ held 380 KiB against 392 KiB counted,
-        // 64³ 22.9 MiB against 23.0 MiB; the rest is the FFT plans' twiddles
-        // (held) and the 4n scratch bound (counted).
+        println!("{n}³: counted {counted} bytes, the backend holds {held}");
+        // Measured (2 threads): 32³ counted 2708992 against 2706896 held,
+        // 64³ 21310464 against 21308981, 128³ 169105408 against 169100240
+        // (the 4n scratch bound is a little above the plans' needs).
         assert!(
-            counted >= held * 98 / 100 && counted <= held * 11 / 10,
+            counted >= held * 99 / 100 && counted <= held * 101 / 100,
             "{n}³: counted {counted} bytes, the backend holds {held}"
         );
     }
