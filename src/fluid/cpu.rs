@@ -53,7 +53,7 @@ pub fn check_memory(n: usize, threads: usize, available: Option<u64>) -> anyhow:
         .rfind(|&m| m < n && required_bytes(m, threads) <= available);
     let advice = match fit {
         Some(m) => format!(
-            "the largest grid that fits is {m}³ ({}): lower domain.cells, free memory, or use --backend gpu",
+            "the largest grid that fits is {m}³, which needs {}: lower domain.cells, free memory, or use --backend gpu",
             human_bytes(required_bytes(m, threads))
         ),
         None => "not even an 8³ grid fits: free memory first".to_owned(),
