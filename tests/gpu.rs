@@ -364,12 +364,10 @@ fn run_quick(kind: ibrod::fluid::BackendKind, steps: u64) -> ibrod::rod::Rod {
         adapter: None,
         fft: FftKind::Stockham,
     };
-    let backend = ibrod::fluid::create(kind, &scene, &opts).unwrap();
-    let mut sim = ibrod::run::Simulation::new(&scene, backend);
-    for _ in 0..steps {
-        sim.step().unwrap();
-    }
-    sim.rod
+    let rows = ibrod::run::Schedule::NEVER;
+    let mut session = ibrod::run::Session::detached(&scene, kind, &opts, rows).unwrap();
+    session.run_quietly(steps).into_result().unwrap();
+    session.sim.rod
 }
 
 #[test]
