@@ -14,6 +14,8 @@ use crate::run::{Schedule, Writer};
 use crate::scene::Scene;
 use anyhow::Result;
 
+pub type Writers = Vec<Box<dyn Writer>>;
+
 /// When the run computes a diagnostic row: every `diagnostics_every` steps,
 /// at the start, at the end and at a blow-up (the failing state).
 pub fn row_schedule(scene: &Scene) -> Schedule {
@@ -26,9 +28,9 @@ pub fn row_schedule(scene: &Scene) -> Schedule {
 /// Every writer of a run of `scene` in `dir`, and warnings about outputs
 /// that cannot be made here (frames without a GPU adapter: the run is worth
 /// more than its pictures, so it goes on without them and says so).
-pub fn for_scene(scene: &Scene, dir: &RunDir) -> Result<(Vec<Box<dyn Writer>>, Vec<String>)> {
+pub fn for_scene(scene: &Scene, dir: &RunDir) -> Result<(Writers, Vec<String>)> {
     let out = &scene.output;
-    let mut w: Vec<Box<dyn Writer>> = Vec::new();
+    let mut w: Writers = Vec::new();
     w.push(Box::new(DiagnosticsCsv::new(dir, row_schedule(scene))));
     if out.rod_every > 0 {
         w.push(Box::new(RodSnapshots::new(dir, out.rod_every)));

@@ -61,7 +61,13 @@ impl std::str::FromStr for RunStatus {
 
 impl PartialEq<&str> for RunStatus {
     fn eq(&self, other: &&str) -> bool {
-        self.to_string() == *other
+        let (prefix, m) = match self {
+            RunStatus::Running => return *other == "running",
+            RunStatus::Completed => return *other == "completed",
+            RunStatus::Interrupted(m) => ("interrupted: ", m),
+            RunStatus::Stopped(m) => ("stopped: ", m),
+        };
+        other.strip_prefix(prefix) == Some(m.as_str())
     }
 }
 

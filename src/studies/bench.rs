@@ -77,11 +77,14 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// A step's wall time (ms) and its device time per phase.
+type StepTime = (f64, Vec<(String, f64)>);
+
 /// Times every step after it is taken (a writer due every step), with the
 /// device time per phase when the backend profiles.
 struct StepTimer {
     last: Instant,
-    log: Rc<RefCell<Vec<(f64, Vec<(String, f64)>)>>>,
+    log: Rc<RefCell<Vec<StepTime>>>,
     profiled: bool,
 }
 
