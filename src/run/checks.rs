@@ -65,15 +65,19 @@ pub struct NonFinite;
 
 impl Check for NonFinite {
     fn check(&mut self, look: &Look<'_>) -> Verdict {
+        let dt = look.sim.scene.time.dt;
         if let Some(s) = look.step
             && !s.applied
         {
             return Verdict::Stop(Blowup {
                 step: s.step,
-                time: s.step as f64 * look.sim.scene.time.dt,
-                what: "the interpolated rod velocity became non-finite (NaN or infinite); \
-                       the time step is too large for these moduli: lower time.dt"
-                    .into(),
+                time: s.step as f64 * dt,
+                what: format!(
+                    "the interpolated rod velocity became non-finite (NaN or infinite); the time step is too \
+                     large for these moduli: lower time.dt from {dt:e} s (try {:e} s; `ibrod check-dt` finds \
+                     the largest stable one)",
+                    dt / 2.0
+                ),
             });
         }
         if let Some(d) = look.row
@@ -82,7 +86,9 @@ impl Check for NonFinite {
             return Verdict::Stop(Blowup {
                 step: d.step,
                 time: d.time,
-                what,
+                what: format!(
+                    "{what} (time.dt is {dt:e} s; `ibrod check-dt` finds the largest stable one)"
+                ),
             });
         }
         Verdict::Continue
