@@ -1,16 +1,23 @@
-//! Scene files: TOML, one scene per file, CGS units (DESIGN.md §3).
+//! Scene files: TOML, one scene per file, CGS units.
 //!
-//! Parsing rejects unknown keys; [`Scene::validate`] rejects every value
-//! outside its range before any work starts, naming the key, the value and
-//! the allowed range. All problems are reported at once so a user fixes a
-//! file in one pass.
+//! Parsing rejects unknown keys, wrong types and wrong array lengths;
+//! [`Scene::validate`] rejects every value outside its range before any work
+//! starts, naming the key, the value and the allowed range. All problems are
+//! reported at once so a user fixes a file in one pass. What is echoed back
+//! is capped and escaped, numbers are printed short.
 
+use crate::backend::Precision;
 use crate::fluid::Grid;
 use crate::rod::{Material, TwistedRing};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::io::Read;
 use std::path::Path;
+
+mod checks;
+mod parse;
+mod text;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -183,18 +190,101 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ),
 ];
 
+/// Largest scene file read: real scenes are a few hundred bytes, and a
+/// bounded read keeps `/dev/zero` or a stray binary from exhausting memory.
+pub const MAX_SCENE_BYTES: usize = 1 << 20;
+
+/// Most time steps one run may ask for: 10⁹ steps of even the smallest
+/// 8³ grid take days, so more is a unit mistake (Δt in ms for s, say), and
+/// it keeps step counters far from u64 saturation.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+
+/// Problems listed in one message; the rest are counted.
+const MAX_PROBLEMS: usize = 50;
+
+fn too_large(len: usize) -> String {
+    format!(
+        "the scene is {} bytes or more, larger than the 1 MiB ({MAX_SCENE_BYTES} bytes) cap for scene files; \
+         a scene is a small TOML text (see the built-in ones with `ibrod scenes`)",
+        len
+    )
+}
+
+/// Refuse a step count above [`MAX_STEPS`]. `what` says where the count came
+/// from (e.g. "--steps 5000000000" or "--end 1e12 with time.dt = 0.01"),
+/// so the message names what to change.
+pub fn check_step_count(steps: u64, what: &str) -> anyhow::Result<()> {
+    if steps > MAX_STEPS {
+        let n = if steps == u64::MAX {
+            "at least 1.8e19".to_string()
+        } else {
+            steps.to_string()
+        };
+        anyhow::bail!(
+            "{what}: {n} steps is above the bound of {MAX_STEPS} steps per run; \
+             ask for fewer steps (a shorter end time or a larger time.dt)"
+        );
+    }
+    Ok(())
+}
+
 impl Scene {
     /// Parse and validate TOML text. `source_name` names the file in errors.
+    ///
+    /// Every syntax error the parser can get past, every unknown key, wrong
+    /// type and wrong array length, and then every value problem of what
+    /// could be read, all in one [`SceneError`].
     pub fn from_toml(text: &str, source_name: &str) -> Result<Scene, SceneError> {
-        let scene: Scene = toml::from_str(text).map_err(|e| SceneError {
-            source_name: source_name.to_string(),
-            problems: vec![e.to_string().trim_end().replace('\n', "\n    ")],
-        })?;
-        scene.validate().map_err(|problems| SceneError {
-            source_name: source_name.to_string(),
+        let err = |problems: Vec<String>| SceneError {
+            source_name: text::echo(source_name, 200),
             problems,
-        })?;
-        Ok(scene)
+        };
+        if text.len() > MAX_SCENE_BYTES {
+            return Err(err(vec![too_large(text.len())]));
+        }
+        let parsed = parse::parse(text);
+        let mut problems = parsed.problems;
+        problems.extend(
+            parsed
+                .scene
+                .problems()
+                .into_iter()
+                .filter(|p| !p.deps.iter().any(|d| parsed.broken.contains(d)))
+                .map(|p| p.msg),
+        );
+        if problems.is_empty() {
+            return Ok(parsed.scene);
+        }
+        if problems.len() > MAX_PROBLEMS {
+            let more = problems.len() - MAX_PROBLEMS;
+            problems.truncate(MAX_PROBLEMS);
+            problems.push(format!("… and {more} more problems"));
+        }
+        Err(err(problems))
+    }
+
+    /// Parse and validate raw file contents: they must be UTF-8 and at most
+    /// [`MAX_SCENE_BYTES`].
+    pub fn from_bytes(bytes: &[u8], source_name: &str) -> Result<Scene, SceneError> {
+        let err = |p: String| SceneError {
+            source_name: text::echo(source_name, 200),
+            problems: vec![p],
+        };
+        if bytes.len() > MAX_SCENE_BYTES {
+            return Err(err(too_large(bytes.len())));
+        }
+        match std::str::from_utf8(bytes) {
+            Ok(t) => Scene::from_toml(t, source_name),
+            Err(e) => {
+                let off = e.valid_up_to();
+                let (line, col) = text::line_col_bytes(bytes, off);
+                Err(err(format!(
+                    "not UTF-8 text: the first invalid byte (0x{:02X}) is at byte offset {off} \
+                     (line {line}, byte {col} of the line); save the scene as UTF-8",
+                    bytes[off]
+                )))
+            }
+        }
     }
 
     /// A built-in scene by name, or a path to a TOML file.
@@ -206,20 +296,21 @@ impl Scene {
             ));
         }
         let path = Path::new(name_or_path);
+        let shown = text::echo(&path.display().to_string(), 200);
         if !path.exists() {
             let names: Vec<&str> = BUILTIN.iter().map(|(k, _)| *k).collect();
             anyhow::bail!(
-                "no scene named '{name_or_path}': it is neither a built-in scene ({}) nor an existing file",
+                "no scene named '{shown}': it is neither a built-in scene ({}) nor an existing file",
                 names.join(", ")
             );
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("cannot read scene file {}: {e}", path.display()))?;
+        let bytes = read_capped(path)
+            .map_err(|e| anyhow::anyhow!("cannot read scene file {shown}: {e}"))?;
         let key = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into());
-        Ok((key, Scene::from_toml(&text, &path.display().to_string())?))
+        Ok((key, Scene::from_bytes(&bytes, &path.display().to_string())?))
     }
 
     pub fn grid(&self) -> Grid {
@@ -245,58 +336,34 @@ impl Scene {
     }
 
     /// Check every value; return one message per problem.
+    ///
+    /// Includes the f64 bounds ([`Scene::validate_for_precision`] with
+    /// `Precision::F64`): the rod is f64 on every backend.
     pub fn validate(&self) -> Result<(), Vec<String>> {
-        let mut p = Vec::new();
-        let d = &self.domain;
-        positive(&mut p, "domain.length", d.length);
-        if !(d.cells.is_power_of_two() && (8..=1024).contains(&d.cells)) {
-            p.push(format!(
-                "domain.cells = {}: must be a power of two in 8..=1024",
-                d.cells
-            ));
-        }
-        positive(&mut p, "fluid.density", self.fluid.density);
-        positive(&mut p, "fluid.viscosity", self.fluid.viscosity);
-        positive(&mut p, "time.dt", self.time.dt);
-        positive(&mut p, "time.end", self.time.end);
-        if self.time.dt > 0.0 && self.time.end > 0.0 && self.time.end < self.time.dt {
-            p.push(format!(
-                "time.end = {}: must be at least time.dt = {}",
-                self.time.end, self.time.dt
-            ));
-        }
-        let [fw, fh] = self.output.frame_size;
-        if !((16..=8192).contains(&fw) && (16..=8192).contains(&fh)) {
-            p.push(format!("output.frame_size = [{fw}, {fh}]: width and height must each be in 16..=8192 pixels"));
-        }
-        if self.output.tracers > 100_000 {
-            p.push(format!(
-                "output.tracers = {}: must be at most 100000",
-                self.output.tracers
-            ));
-        }
-        if self.output.diagnostics_every == 0 {
-            p.push(
-                "output.diagnostics_every = 0: must be at least 1 (steps between diagnostics rows)"
-                    .into(),
-            );
-        }
-        match self.rod.len() {
-            0 => p.push("[[rod]]: the scene has no rod; add one [[rod]] table".into()),
-            1 => {}
-            n => p.push(format!(
-                "[[rod]]: {n} rods given; this version simulates exactly one rod per scene"
-            )),
-        }
-        let h = if d.length > 0.0 && d.cells > 0 {
-            d.length / d.cells as f64
-        } else {
-            f64::NAN
-        };
-        for (i, r) in self.rod.iter().enumerate() {
-            validate_rod(&mut p, &format!("rod[{i}]"), r, d.length, h);
-        }
+        let p: Vec<String> = self.problems().into_iter().map(|p| p.msg).collect();
         if p.is_empty() { Ok(()) } else { Err(p) }
+    }
+
+    /// Refuse a scene whose values, or the products a step forms from them
+    /// (ρ/Δt, μ/h², moduli/Δs², force densities on the grid), do not fit
+    /// precision `p` with a factor 10⁶ to spare at both ends. Call it on a
+    /// valid scene once the backend, and so its precision, is known: f32 on
+    /// the GPU holds far less than the f64 that [`Scene::validate`] checks.
+    pub fn validate_for_precision(&self, p: Precision) -> anyhow::Result<()> {
+        let problems: Vec<String> = self
+            .precision_problems(p)
+            .into_iter()
+            .map(|p| format!("  - {}", p.msg))
+            .collect();
+        if problems.is_empty() {
+            return Ok(());
+        }
+        anyhow::bail!(
+            "scene '{}' cannot run in {}:\n{}",
+            text::echo(&self.name, 80),
+            checks::span_of(p).name,
+            problems.join("\n")
+        )
     }
 
     /// The material and shape of rod `i` (the scene must be valid).
@@ -342,90 +409,18 @@ impl Scene {
     }
 }
 
+/// Read at most [`MAX_SCENE_BYTES`] + 1 bytes: the size a file claims is not
+/// trusted (`/dev/zero` and pipes claim 0).
+fn read_capped(path: &Path) -> std::io::Result<Vec<u8>> {
+    let f = std::fs::File::open(path)?;
+    let mut bytes = Vec::new();
+    f.take(MAX_SCENE_BYTES as u64 + 1).read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
 pub fn steps_for(end: f64, dt: f64) -> u64 {
     // A relative slack so end = 300, dt = 0.01 is 30000 steps, not 30001.
     ((end / dt) * (1.0 - 1e-12)).ceil().max(0.0) as u64
-}
-
-fn positive(p: &mut Vec<String>, key: &str, v: f64) {
-    if !(v.is_finite() && v > 0.0) {
-        p.push(format!("{key} = {v}: must be a finite number > 0"));
-    }
-}
-
-fn validate_rod(p: &mut Vec<String>, key: &str, r: &RodSpec, box_len: f64, h: f64) {
-    positive(p, &format!("{key}.radius"), r.radius);
-    positive(p, &format!("{key}.bend_modulus"), r.bend_modulus);
-    positive(p, &format!("{key}.twist_modulus"), r.twist_modulus);
-    positive(p, &format!("{key}.shear_modulus"), r.shear_modulus);
-    positive(p, &format!("{key}.stretch_modulus"), r.stretch_modulus);
-    if r.points < 8 {
-        p.push(format!("{key}.points = {}: must be at least 8", r.points));
-    }
-    if r.points > 1_000_000 {
-        p.push(format!(
-            "{key}.points = {}: must be at most 1000000",
-            r.points
-        ));
-    }
-    if !r.perturbation.is_finite() {
-        p.push(format!(
-            "{key}.perturbation = {}: must be a finite number",
-            r.perturbation
-        ));
-    }
-    if let Some(c) = r.center
-        && c.iter().any(|v| !v.is_finite())
-    {
-        p.push(format!(
-            "{key}.center = {c:?}: every component must be finite"
-        ));
-    }
-    let c = r.delta_width.unwrap_or(h);
-    if let Some(cw) = r.delta_width {
-        positive(p, &format!("{key}.delta_width"), cw);
-    }
-    if c > 0.0 && h > 0.0 && h.is_finite() {
-        let ratio = c / h;
-        let integer = ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0);
-        let half = (ratio - 0.5).abs() < 1e-9;
-        if !(integer || half) {
-            p.push(format!(
-                "{key}.delta_width = {c}: c/h = {ratio:.6} with h = {h}; c/h must be a positive integer or 1/2 \
-                 (try {} or {})",
-                h * ratio.floor().max(1.0),
-                h * ratio.ceil().max(1.0)
-            ));
-        } else if 4.0 * ratio > 64.0 {
-            p.push(format!(
-                "{key}.delta_width = {c}: the δ support would be {} points wide; at most 64",
-                4.0 * ratio
-            ));
-        }
-    }
-    if r.radius > 0.0 && box_len > 0.0 && c > 0.0 {
-        // The ring plus its δ support must not touch its own periodic image.
-        let extent = 2.0 * r.radius + 4.0 * c;
-        if extent >= box_len {
-            p.push(format!(
-                "{key}.radius = {}: the ring with its δ support spans {extent} cm, which does not fit in the \
-                 box of domain.length = {box_len} cm (need 2·radius + 4·delta_width < length)",
-                r.radius
-            ));
-        }
-    }
-    // (19): the tilt β of D³ exists only when |sin β| < 1.
-    if r.radius > 0.0 && r.stretch_modulus > 0.0 {
-        let denom = r.stretch_modulus * r.radius * r.radius + r.twist_modulus - r.bend_modulus;
-        let sin_beta = -r.twist_modulus * r.twists as f64 / denom;
-        if !(denom > 0.0 && sin_beta.abs() < 1.0) {
-            p.push(format!(
-                "{key}.twists = {}: the twisted-ring equilibrium (19) needs |a3 p / (b r0² + a3 - a)| < 1 with \
-                 b r0² + a3 - a > 0; here it is {sin_beta:.4} (raise stretch_modulus or lower twists)",
-                r.twists
-            ));
-        }
-    }
 }
 
 #[cfg(test)]

@@ -169,3 +169,295 @@ fn two_rods_are_refused_clearly() {
     let e = error_of(&two);
     assert!(e.contains("2 rods"), "{e}");
 }
+
+// ---- Robustness (issue 12): every problem at once, named keys, safe echo. ----
+
+use ibrod::backend::Precision;
+use ibrod::scene::{MAX_SCENE_BYTES, MAX_STEPS, check_step_count};
+
+fn bytes_error(bytes: &[u8]) -> String {
+    match Scene::from_bytes(bytes, "test.toml") {
+        Ok(_) => panic!("bytes were accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn type_errors_unknown_keys_and_values_are_all_reported_together() {
+    let q = quick().replace("viscosity = 0.01", "viscosity = 0.01\nviscosty = 0.02");
+    let q = with(&q, "twists", "2.5");
+    let q = with(&q, "shape", "\"square\"");
+    let q = with(&q, "cells", "48");
+    let q = with(&q, "dt", "\"fast\"");
+    let q = q.replace("points = 100", "points = 100\ncenter = [5, 5, 5, 5]");
+    let e = error_of(&q);
+    for want in [
+        "fluid.viscosty: unknown key",
+        "did you mean `viscosity`",
+        "rod[0].twists = 2.5",
+        "rod[0].shape = \"square\"",
+        "time.dt = \"fast\": must be a number, not a string",
+        "rod[0].center = [5, 5, 5, 5]",
+        "domain.cells = 48: must be a power of two",
+    ] {
+        assert!(e.contains(want), "'{want}' missing from:\n{e}");
+    }
+    // A key that could not be read does not also fail a value check that
+    // uses a placeholder for it (time.end ≥ time.dt, the step bound).
+    assert!(!e.contains("time.end"), "{e}");
+}
+
+#[test]
+fn several_syntax_errors_are_reported_with_their_lines() {
+    let q = with(&with(&quick(), "length", "10.0.0"), "viscosity", "= 0.01");
+    let e = error_of(&q);
+    let lines: Vec<usize> = q
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.contains("10.0.0") || l.contains("= = 0.01"))
+        .map(|(i, _)| i + 1)
+        .collect();
+    assert_eq!(lines.len(), 2);
+    for l in lines {
+        assert!(e.contains(&format!("line {l}")), "line {l} not named:\n{e}");
+    }
+}
+
+#[test]
+fn missing_keys_and_misused_tables_are_named() {
+    let q = quick().replace("viscosity = 0.01\n", "");
+    let e = error_of(&q);
+    assert!(e.contains("fluid.viscosity is missing"), "{e}");
+    let e = error_of(&quick().replace("[[rod]]", "[rod]"));
+    assert!(e.contains("[[rod]]") && e.contains("not [rod]"), "{e}");
+    let e = error_of(&quick().replace("[domain]\n", "domain = 3\n[d]\n"));
+    assert!(e.contains("domain = 3: must be a table"), "{e}");
+}
+
+#[test]
+fn a_huge_bend_modulus_is_blamed_on_bend_modulus() {
+    let e = error_of(&with(&quick(), "bend_modulus", "1e300"));
+    assert!(e.contains("rod[0].bend_modulus = 1e300"), "{e}");
+    // b r0² + a3 = 54·2.5² + 0.2 = 337.7: the bound the user can act on.
+    assert!(e.contains("must be below 337.7"), "{e}");
+    assert!(!e.contains("0.0000"), "{e}");
+}
+
+#[test]
+fn too_much_twist_for_the_moduli_names_the_largest_allowed() {
+    // denom = 54·6.25 + 0.2 − 0.3 = 337.4; |p| < 337.4/0.2 = 1687.
+    let q = with(&with(&quick(), "twists", "1700"), "points", "4000");
+    let e = error_of(&q);
+    assert!(
+        e.contains("rod[0].twists = 1700") && e.contains("at most 1686"),
+        "{e}"
+    );
+}
+
+#[test]
+fn arrays_of_the_wrong_length_are_refused() {
+    let add = |line: &str| {
+        quick().replace(
+            "stretch_modulus = 54.0",
+            &format!("stretch_modulus = 54.0\n{line}"),
+        )
+    };
+    let e = error_of(&add("center = [5, 5, 5, 5]"));
+    assert!(
+        e.contains("rod[0].center") && e.contains("exactly 3") && e.contains("it has 4"),
+        "{e}"
+    );
+    let e = error_of(&add("center = [5, 5]"));
+    assert!(e.contains("it has 2"), "{e}");
+    let e = error_of(&add("center = [5, \"x\", 5]"));
+    assert!(e.contains("rod[0].center") && e.contains("number"), "{e}");
+    let e = error_of(&quick().replace("rod_every = 100", "rod_every = 100\nframe_size = [320]"));
+    assert!(
+        e.contains("output.frame_size") && e.contains("exactly 2"),
+        "{e}"
+    );
+    let ok = add("center = [5, 5, 4.5]");
+    let s = Scene::from_toml(&ok, "t").unwrap();
+    assert_eq!(s.rod[0].center, Some([5.0, 5.0, 4.5]));
+}
+
+/// Lk of the initial ring built from a scene (skipping validation).
+fn initial_link(twists: i32, points: usize, perturbation: f64) -> f64 {
+    let mut s = Scene::from_toml(&quick(), "q").unwrap();
+    s.rod[0].twists = twists;
+    s.rod[0].points = points;
+    s.rod[0].perturbation = perturbation;
+    let (ring, m, _) = s.rod_setup(0);
+    ibrod::rod::topology::link(&ring.build(m))
+}
+
+#[test]
+fn twist_aliasing_is_refused_naming_both_keys() {
+    // Why the bound: at twists ≥ points/2 the built ring's Lk is wrong.
+    let aliased = initial_link(50, 100, 0.0);
+    assert!((aliased - 50.0).abs() > 0.5, "Lk = {aliased}");
+    let e = error_of(&with(&quick(), "twists", "50"));
+    assert!(
+        e.contains("rod[0].twists = 50")
+            && e.contains("rod[0].points = 100")
+            && e.contains("points/2 = 50")
+            && e.contains("|twists| ≤ 49"),
+        "{e}"
+    );
+    let e = error_of(&with(&quick(), "perturbation", "1000"));
+    assert!(
+        e.contains("rod[0].perturbation = 1000")
+            && e.contains("rod[0].points = 100")
+            && e.contains("points ≥ 2011"),
+        "{e}"
+    );
+    // Just inside the bound the scene is accepted and Lk is right.
+    let q = with(&with(&quick(), "twists", "49"), "perturbation", "0.5");
+    Scene::from_toml(&q, "t").unwrap();
+    let lk = initial_link(49, 100, 0.5);
+    // Measured |Lk − 49| ≈ 1e-13 (planar ring: Wr = 0, Tw = p).
+    assert!((lk - 49.0).abs() < 1e-6, "Lk = {lk}");
+}
+
+#[test]
+fn echoed_input_is_capped_escaped_and_short() {
+    // A 512 KiB unknown key: named, but cut after 80 characters.
+    let key = "k".repeat(512 * 1024);
+    let e = error_of(&quick().replace("[fluid]", &format!("[fluid]\n{key} = 1")));
+    assert!(e.len() < 2000, "{} bytes of message", e.len());
+    assert!(
+        e.contains("unknown key") && e.contains("…"),
+        "{}",
+        &e[..500]
+    );
+    // A syntax error on a long line shows a window of it.
+    let e = error_of(&quick().replace("[fluid]", &format!("[fluid]\nx = {key}")));
+    assert!(e.len() < 2000, "{} bytes of message", e.len());
+    // Huge and tiny numbers in short form, never 300 digits.
+    let e = error_of(&with(&quick(), "density", "-1e300"));
+    assert!(e.contains("fluid.density = -1e300"), "{e}");
+    assert!(!e.contains("0000000000"), "{e}");
+    // A NUL byte is escaped, never printed raw.
+    let e = error_of(&with(&quick(), "name", "\"a\0b\""));
+    assert!(!e.contains('\0') && e.contains("\\0"), "{e}");
+}
+
+#[test]
+fn a_ten_megabyte_line_is_refused_by_size_without_echo() {
+    let big = format!("{}\nname2 = \"{}\"\n", quick(), "x".repeat(10 << 20));
+    let e = error_of(&big);
+    assert!(
+        e.contains("1 MiB") && e.len() < 1000,
+        "{}",
+        &e[..e.len().min(1000)]
+    );
+}
+
+#[test]
+fn non_utf8_input_names_the_byte_offset() {
+    let mut b = quick().into_bytes();
+    let at = b.iter().position(|&c| c == b'[').unwrap() + 3;
+    b.insert(at, 0xFF);
+    let e = bytes_error(&b);
+    assert!(
+        e.contains(&format!("byte offset {at}")) && e.contains("0xFF") && e.contains("UTF-8"),
+        "{e}"
+    );
+}
+
+#[test]
+fn scene_files_are_read_with_a_size_cap() {
+    let t = std::time::Instant::now();
+    let e = Scene::load("/dev/zero").unwrap_err().to_string();
+    assert!(e.contains("1 MiB"), "{e}");
+    // Measured ~0.01 s: a bounded read, not a read to exhaustion.
+    assert!(t.elapsed().as_secs_f64() < 5.0, "{:?}", t.elapsed());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.toml");
+    let mut text = quick();
+    text.push_str(&format!("# {}\n", "c".repeat(MAX_SCENE_BYTES)));
+    std::fs::write(&path, text).unwrap();
+    let e = Scene::load(path.to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("1 MiB") && e.contains("big.toml"), "{e}");
+    let ok = dir.path().join("ok.toml");
+    std::fs::write(&ok, quick()).unwrap();
+    assert_eq!(Scene::load(ok.to_str().unwrap()).unwrap().0, "ok");
+}
+
+#[test]
+fn step_counts_above_the_bound_are_refused() {
+    let e = error_of(&with(&quick(), "dt", "1e-30"));
+    assert!(
+        e.contains("time.dt = 1e-30")
+            && e.contains("time.end = 100")
+            && e.contains(&MAX_STEPS.to_string()),
+        "{e}"
+    );
+    // 100 s / 1e-7 s = 1e9 steps: exactly at the bound, accepted.
+    let s = Scene::from_toml(&with(&quick(), "dt", "1e-7"), "t").unwrap();
+    assert!(s.steps() <= MAX_STEPS, "{}", s.steps());
+    let e = check_step_count(u64::MAX, "--end 1e30 with time.dt = 0.01")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--end 1e30") && e.contains("bound"), "{e}");
+    let e = check_step_count(MAX_STEPS + 1, "--steps")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--steps") && e.contains("1000000001"), "{e}");
+    check_step_count(MAX_STEPS, "--steps").unwrap();
+}
+
+#[test]
+fn values_outside_the_backend_precision_are_refused() {
+    for (key, value, named) in [
+        ("dt", "1e-300", "time.dt = 1e-300"),
+        ("density", "1e300", "fluid.density = 1e300"),
+        ("density", "1e-300", "fluid.density = 1e-300"),
+        ("shear_modulus", "1e40", "rod[0].shear_modulus = 1e40"),
+    ] {
+        let mut text = with(&quick(), key, value);
+        if key == "dt" {
+            // Few enough steps for the step bound: 1e-296 s / 1e-300 s.
+            text = with(&text, "end", "1e-296");
+        }
+        // f64 holds these (or another check refuses them); f32 must not.
+        let e = match Scene::from_toml(&text, "t") {
+            Ok(s) => {
+                s.validate_for_precision(Precision::F64).unwrap();
+                s.validate_for_precision(Precision::F32)
+                    .unwrap_err()
+                    .to_string()
+            }
+            Err(e) => panic!("{key} = {value} refused in f64:\n{e}"),
+        };
+        assert!(
+            e.contains(named) && e.contains("f32") && e.contains("3.4e32"),
+            "{e}"
+        );
+    }
+    // A product out of range: ρ/Δt = 1e35 with both inputs representable.
+    let s = Scene::from_toml(&with(&with(&quick(), "dt", "1e-5"), "density", "1e30"), "t").unwrap();
+    let e = s
+        .validate_for_precision(Precision::F32)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("ρ/Δt") && e.contains("fluid.density = 1e30"),
+        "{e}"
+    );
+    // The f64 bound itself: a subnormal Δt.
+    let e = error_of(&with(&quick(), "dt", "5e-324"));
+    assert!(e.contains("time.dt = 5e-324") && e.contains("f64"), "{e}");
+    let mut s = Scene::from_toml(&quick(), "q").unwrap();
+    s.time.dt = 5e-324;
+    let e = s
+        .validate_for_precision(Precision::F64)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("time.dt = 5e-324"), "{e}");
+    for (k, text) in BUILTIN {
+        let s = Scene::from_toml(text, k).unwrap();
+        s.validate_for_precision(Precision::F32)
+            .unwrap_or_else(|e| panic!("{k}: {e}"));
+    }
+}

@@ -1,0 +1,556 @@
+//! Value checks of a parsed scene. Each problem lists the keys it depends
+//! on, so a key the parser could not read (and replaced by a placeholder)
+//! does not produce a second, misleading message.
+
+use super::text::{approx, num};
+use super::{MAX_STEPS, RodSpec, Scene};
+use crate::backend::Precision;
+use std::f64::consts::PI;
+
+pub(super) struct Problem {
+    pub deps: Vec<String>,
+    pub msg: String,
+}
+
+#[derive(Default)]
+struct Problems(Vec<Problem>);
+
+impl Problems {
+    fn push(&mut self, deps: &[&str], msg: String) {
+        self.0.push(Problem {
+            deps: deps.iter().map(|s| s.to_string()).collect(),
+            msg,
+        });
+    }
+}
+
+fn ok_pos(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+fn positive(p: &mut Problems, key: &str, v: f64) {
+    if !ok_pos(v) {
+        p.push(
+            &[key],
+            format!("{key} = {}: must be a finite number > 0", num(v)),
+        );
+    }
+}
+
+/// Factor kept free at both ends of a precision's range: sums over a grid
+/// (an FFT of 1024³ points adds 10⁹ terms) and products of a few scaled
+/// quantities must not reach overflow or the subnormals.
+pub(super) const HEADROOM: f64 = 1e6;
+
+/// The magnitudes a precision holds with [`HEADROOM`] to spare.
+pub(super) struct Span {
+    pub lo: f64,
+    pub hi: f64,
+    pub name: &'static str,
+}
+
+pub(super) fn span_of(p: Precision) -> Span {
+    match p {
+        Precision::F32 => Span {
+            lo: f64::from(f32::MIN_POSITIVE) * HEADROOM,
+            hi: f64::from(f32::MAX) / HEADROOM,
+            name: "f32 (the GPU backend)",
+        },
+        Precision::F64 => Span {
+            lo: f64::MIN_POSITIVE * HEADROOM,
+            hi: f64::MAX / HEADROOM,
+            name: "f64 (the CPU backend and the rod)",
+        },
+    }
+}
+
+impl Span {
+    fn range(&self) -> String {
+        format!("[{:.1e}, {:.1e}]", self.lo, self.hi)
+    }
+    fn holds(&self, a: f64) -> bool {
+        a.is_finite() && a <= self.hi && (a == 0.0 || a >= self.lo)
+    }
+}
+
+impl Scene {
+    /// Every value problem, with the keys each depends on.
+    pub(super) fn problems(&self) -> Vec<Problem> {
+        let mut p = Problems::default();
+        let d = &self.domain;
+        positive(&mut p, "domain.length", d.length);
+        if !(d.cells.is_power_of_two() && (8..=1024).contains(&d.cells)) {
+            p.push(
+                &["domain.cells"],
+                format!(
+                    "domain.cells = {}: must be a power of two in 8..=1024",
+                    d.cells
+                ),
+            );
+        }
+        positive(&mut p, "fluid.density", self.fluid.density);
+        positive(&mut p, "fluid.viscosity", self.fluid.viscosity);
+        positive(&mut p, "time.dt", self.time.dt);
+        positive(&mut p, "time.end", self.time.end);
+        let (dt, end) = (self.time.dt, self.time.end);
+        if ok_pos(dt) && ok_pos(end) {
+            if end < dt {
+                p.push(
+                    &["time.end", "time.dt"],
+                    format!(
+                        "time.end = {}: must be at least time.dt = {}",
+                        num(end),
+                        num(dt)
+                    ),
+                );
+            } else if !(end / dt <= MAX_STEPS as f64) {
+                p.push(
+                    &["time.dt", "time.end"],
+                    format!(
+                        "time.dt = {} with time.end = {}: {} steps, above the bound of {} steps per run; \
+                         raise time.dt to at least {} s or lower time.end to at most {} s",
+                        num(dt),
+                        num(end),
+                        approx((end / dt).ceil()),
+                        MAX_STEPS,
+                        approx(end / MAX_STEPS as f64),
+                        approx(dt * MAX_STEPS as f64)
+                    ),
+                );
+            }
+        }
+        let [fw, fh] = self.output.frame_size;
+        if !((16..=8192).contains(&fw) && (16..=8192).contains(&fh)) {
+            p.push(&["output.frame_size"], format!("output.frame_size = [{fw}, {fh}]: width and height must each be in 16..=8192 pixels"));
+        }
+        if self.output.tracers > 100_000 {
+            p.push(
+                &["output.tracers"],
+                format!(
+                    "output.tracers = {}: must be at most 100000",
+                    self.output.tracers
+                ),
+            );
+        }
+        if self.output.diagnostics_every == 0 {
+            p.push(
+                &["output.diagnostics_every"],
+                "output.diagnostics_every = 0: must be at least 1 (steps between diagnostics rows)"
+                    .into(),
+            );
+        }
+        match self.rod.len() {
+            0 => p.push(
+                &["rod"],
+                "[[rod]]: the scene has no rod; add one [[rod]] table".into(),
+            ),
+            1 => {}
+            n => p.push(
+                &["rod"],
+                format!(
+                    "[[rod]]: {n} rods given; this version simulates exactly one rod per scene"
+                ),
+            ),
+        }
+        let h = self.h();
+        for (i, r) in self.rod.iter().enumerate() {
+            validate_rod(&mut p, &format!("rod[{i}]"), r, d.length, h);
+        }
+        self.precision_into(&mut p, Precision::F64);
+        p.0
+    }
+
+    /// Problems with representing the scene in precision `prec`.
+    pub(super) fn precision_problems(&self, prec: Precision) -> Vec<Problem> {
+        let mut p = Problems::default();
+        self.precision_into(&mut p, prec);
+        p.0
+    }
+
+    fn h(&self) -> f64 {
+        let d = &self.domain;
+        if d.length > 0.0 && d.cells > 0 {
+            d.length / d.cells as f64
+        } else {
+            f64::NAN
+        }
+    }
+
+    fn precision_into(&self, p: &mut Problems, prec: Precision) {
+        let s = span_of(prec);
+        let d = &self.domain;
+        // Inputs first: a derived quantity is checked only when all of its
+        // inputs are in range, so a bad value is blamed once, by its key.
+        let mut bad: Vec<String> = Vec::new();
+        let mut input = |p: &mut Problems, key: &str, v: f64, signed: bool| {
+            let fine = if signed {
+                !v.is_finite() || v.abs() <= s.hi
+            } else {
+                !ok_pos(v) || s.holds(v)
+            };
+            if !fine {
+                bad.push(key.to_string());
+                p.push(
+                    &[key],
+                    format!(
+                        "{key} = {}: outside {}, the magnitudes {} holds with a factor {} to spare; \
+                         choose a value in that range (or change units)",
+                        num(v),
+                        s.range(),
+                        s.name,
+                        format!("{HEADROOM:e}")
+                    ),
+                );
+            }
+            !fine
+        };
+        input(p, "domain.length", d.length, false);
+        input(p, "fluid.density", self.fluid.density, false);
+        input(p, "fluid.viscosity", self.fluid.viscosity, false);
+        input(p, "time.dt", self.time.dt, false);
+        input(p, "time.end", self.time.end, false);
+        for (i, r) in self.rod.iter().enumerate() {
+            let k = |n: &str| format!("rod[{i}].{n}");
+            input(p, &k("radius"), r.radius, false);
+            input(p, &k("bend_modulus"), r.bend_modulus, false);
+            input(p, &k("twist_modulus"), r.twist_modulus, false);
+            input(p, &k("shear_modulus"), r.shear_modulus, false);
+            input(p, &k("stretch_modulus"), r.stretch_modulus, false);
+            input(p, &k("perturbation"), r.perturbation, true);
+            if let Some(c) = r.delta_width {
+                input(p, &k("delta_width"), c, false);
+            }
+            for v in r.center.unwrap_or_default() {
+                if input(p, &k("center"), v, true) {
+                    break;
+                }
+            }
+        }
+        let h = self.h();
+        // (quantity, its value, the keys it is made of with their values)
+        let mut derived: Vec<(String, f64, Vec<(String, f64)>)> = Vec::new();
+        let (l, n) = (d.length, d.cells as f64);
+        let grid = vec![
+            ("domain.length".to_string(), l),
+            ("domain.cells".to_string(), n),
+        ];
+        derived.push(("the grid spacing h = length/cells".into(), h, grid.clone()));
+        let (rho, mu, dt) = (self.fluid.density, self.fluid.viscosity, self.time.dt);
+        derived.push((
+            "ρ/Δt".into(),
+            rho / dt,
+            vec![("fluid.density".into(), rho), ("time.dt".into(), dt)],
+        ));
+        let mut g = grid.clone();
+        g.insert(0, ("fluid.viscosity".into(), mu));
+        derived.push(("μ/h²".into(), mu / (h * h), g));
+        for (i, r) in self.rod.iter().enumerate() {
+            let k = |n: &str| format!("rod[{i}].{n}");
+            let ds = 2.0 * PI * r.radius / r.points as f64;
+            let c = r.delta_width.unwrap_or(h);
+            let seg = vec![(k("radius"), r.radius), (k("points"), r.points as f64)];
+            let width = match r.delta_width {
+                Some(c) => vec![(k("delta_width"), c)],
+                None => grid.clone(),
+            };
+            derived.push(("Δs = 2π radius/points".into(), ds, seg.clone()));
+            for (m, v) in [
+                ("bend_modulus", r.bend_modulus),
+                ("twist_modulus", r.twist_modulus),
+            ] {
+                let mut keys = vec![(k(m), v)];
+                keys.extend(seg.iter().cloned());
+                derived.push((format!("{m}/Δs²"), v / (ds * ds), keys.clone()));
+                keys.extend(width.iter().cloned());
+                derived.push((
+                    format!("the torque density {m}/(Δs·c³) spread to the grid"),
+                    v / (ds * c * c * c),
+                    keys,
+                ));
+            }
+            for (m, v) in [
+                ("shear_modulus", r.shear_modulus),
+                ("stretch_modulus", r.stretch_modulus),
+            ] {
+                let mut keys = vec![(k(m), v)];
+                keys.extend(seg.iter().cloned());
+                derived.push((format!("{m}/Δs"), v / ds, keys));
+                let mut keys = vec![(k(m), v)];
+                keys.extend(width.iter().cloned());
+                derived.push((
+                    format!("the force density {m}/c³ spread to the grid"),
+                    v / (c * c * c),
+                    keys,
+                ));
+            }
+        }
+        for (what, v, keys) in derived {
+            // Inputs out of range or invalid are reported by their own checks.
+            let inputs_fine = keys.iter().all(|(k, x)| !bad.contains(k) && ok_pos(*x));
+            if !inputs_fine || s.holds(v.abs()) {
+                continue;
+            }
+            let (k0, x0) = &keys[0];
+            let others: Vec<String> = keys[1..]
+                .iter()
+                .map(|(k, x)| format!("{k} = {}", num(*x)))
+                .collect();
+            let names: Vec<&str> = keys.iter().map(|(k, _)| k.as_str()).collect();
+            p.push(
+                &names,
+                format!(
+                    "{k0} = {} (with {}): {what} = {} is outside {}, the magnitudes {} holds with a factor {} to spare; \
+                     bring {} to ordinary magnitudes (or change units)",
+                    num(*x0),
+                    others.join(", "),
+                    approx(v),
+                    s.range(),
+                    s.name,
+                    format!("{HEADROOM:e}"),
+                    names.join(" / ")
+                ),
+            );
+        }
+    }
+}
+
+fn validate_rod(p: &mut Problems, key: &str, r: &RodSpec, box_len: f64, h: f64) {
+    let k = |n: &str| format!("{key}.{n}");
+    positive(p, &k("radius"), r.radius);
+    positive(p, &k("bend_modulus"), r.bend_modulus);
+    positive(p, &k("twist_modulus"), r.twist_modulus);
+    positive(p, &k("shear_modulus"), r.shear_modulus);
+    positive(p, &k("stretch_modulus"), r.stretch_modulus);
+    if r.points < 8 {
+        p.push(
+            &[&k("points")],
+            format!("{key}.points = {}: must be at least 8", r.points),
+        );
+    }
+    if r.points > 1_000_000 {
+        p.push(
+            &[&k("points")],
+            format!("{key}.points = {}: must be at most 1000000", r.points),
+        );
+    }
+    if !r.perturbation.is_finite() {
+        p.push(
+            &[&k("perturbation")],
+            format!(
+                "{key}.perturbation = {}: must be a finite number",
+                num(r.perturbation)
+            ),
+        );
+    }
+    if let Some(c) = r.center
+        && c.iter().any(|v| !v.is_finite())
+    {
+        p.push(
+            &[&k("center")],
+            format!(
+                "{key}.center = [{}]: every component must be finite",
+                c.map(num).join(", ")
+            ),
+        );
+    }
+    if let Some(cc) = r.center
+        && ok_pos(box_len)
+        && cc.iter().all(|v| v.is_finite())
+        && cc.iter().any(|v| !(0.0..=box_len).contains(v))
+    {
+        // Positions are stored unwrapped; a centre far outside the box
+        // would only cost digits (at 1e300 the whole ring is one point).
+        p.push(
+            &[&k("center"), "domain.length"],
+            format!(
+                "{key}.center = [{}]: each component must lie in the box, 0..=domain.length = {} cm",
+                cc.map(num).join(", "),
+                num(box_len)
+            ),
+        );
+    }
+    let c = r.delta_width.unwrap_or(h);
+    let c_deps = [
+        k("delta_width"),
+        "domain.length".into(),
+        "domain.cells".into(),
+    ];
+    let c_deps: Vec<&str> = c_deps.iter().map(|s| s.as_str()).collect();
+    if let Some(cw) = r.delta_width {
+        positive(p, &k("delta_width"), cw);
+    }
+    if c > 0.0 && c.is_finite() && h > 0.0 && h.is_finite() {
+        let ratio = c / h;
+        let integer = ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9 * ratio.max(1.0);
+        let half = (ratio - 0.5).abs() < 1e-9;
+        if !(integer || half) {
+            p.push(
+                &c_deps,
+                format!(
+                    "{key}.delta_width = {}: c/h = {ratio:.6} with h = domain.length/domain.cells = {}; \
+                     c/h must be a positive integer or 1/2 (try {} or {})",
+                    num(c),
+                    num(h),
+                    num(h * ratio.floor().max(1.0)),
+                    num(h * ratio.ceil().max(1.0))
+                ),
+            );
+        } else if 4.0 * ratio > 64.0 {
+            p.push(
+                &c_deps,
+                format!(
+                    "{key}.delta_width = {}: the δ support would be {} points wide; at most 64 \
+                     (at most 16·h = {} cm with h = domain.length/domain.cells)",
+                    num(c),
+                    approx(4.0 * ratio),
+                    approx(16.0 * h)
+                ),
+            );
+        }
+    }
+    if ok_pos(r.radius) && ok_pos(box_len) && ok_pos(c) {
+        // The ring plus its δ support must not touch its own periodic image.
+        let extent = 2.0 * r.radius + 4.0 * c;
+        if extent >= box_len {
+            let radius_key = k("radius");
+            let mut deps = c_deps.clone();
+            deps.push(&radius_key);
+            p.push(
+                &deps,
+                format!(
+                    "{key}.radius = {}: the ring with its δ support spans {} cm, which does not fit in the \
+                     box of domain.length = {} cm (need 2·radius + 4·delta_width < length)",
+                    num(r.radius),
+                    approx(extent),
+                    num(box_len)
+                ),
+            );
+        }
+    }
+    equilibrium(p, key, r);
+    aliasing(p, key, r);
+}
+
+/// (19): the tilt β of D³ exists only when sin β = -a3 p / (b r0² + a3 - a)
+/// has |sin β| < 1 with a positive denominator.
+fn equilibrium(p: &mut Problems, key: &str, r: &RodSpec) {
+    let (r0, a, a3, b) = (r.radius, r.bend_modulus, r.twist_modulus, r.stretch_modulus);
+    if ![r0, a, a3, b].into_iter().all(ok_pos) {
+        return;
+    }
+    let k = |n: &str| format!("{key}.{n}");
+    let keys = [
+        k("radius"),
+        k("bend_modulus"),
+        k("twist_modulus"),
+        k("stretch_modulus"),
+        k("twists"),
+    ];
+    let deps: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
+    let limit = b * r0 * r0 + a3;
+    let denom = limit - a;
+    if !(denom > 0.0) {
+        // The moduli, not the twist, are out of range: no twisted ring of
+        // this bend modulus is an equilibrium, whatever p is.
+        p.push(
+            &deps,
+            format!(
+                "{key}.bend_modulus = {}: the twisted-ring equilibrium (19) needs \
+                 stretch_modulus·radius² + twist_modulus − bend_modulus > 0, so with {key}.stretch_modulus = {}, \
+                 radius = {} and twist_modulus = {} bend_modulus must be below {} (here {key}.twists = {}); \
+                 lower bend_modulus or raise stretch_modulus",
+                num(a),
+                num(b),
+                num(r0),
+                num(a3),
+                approx(limit),
+                r.twists
+            ),
+        );
+        return;
+    }
+    let sin_beta = -a3 * f64::from(r.twists) / denom;
+    if !(sin_beta.abs() < 1.0) {
+        // |p| < denom/a3; the largest whole |p| strictly below it.
+        let bound = denom / a3;
+        let pmax = if bound > 1e12 {
+            approx(bound)
+        } else {
+            format!("{}", (bound.ceil() - 1.0).max(0.0))
+        };
+        p.push(
+            &deps,
+            format!(
+                "{key}.twists = {}: the twisted-ring equilibrium (19) needs |a3 p / (b r0² + a3 - a)| < 1, \
+                 here {}; with {key}.twist_modulus = {}, stretch_modulus = {}, bend_modulus = {} and \
+                 radius = {} |twists| must be at most {pmax} (lower twists or twist_modulus, or raise stretch_modulus)",
+                r.twists,
+                approx(sin_beta.abs()),
+                num(a3),
+                num(b),
+                num(a),
+                num(r0)
+            ),
+        );
+    }
+}
+
+/// The initial D¹ turns by φ = p s/r0 + ε sin(s/r0) of (21)-(22); its angle
+/// per segment is at most (|p| + |ε|)·2π/points. Tw is summed from angles
+/// taken in (-π, π], so a turn of π or more per segment aliases and the
+/// initial Lk comes out wrong.
+fn aliasing(p: &mut Problems, key: &str, r: &RodSpec) {
+    if r.points < 8 || !r.perturbation.is_finite() {
+        return;
+    }
+    let l = r.points as f64;
+    let tw = f64::from(r.twists).abs();
+    let eps = r.perturbation.abs();
+    if tw + eps < l / 2.0 {
+        return;
+    }
+    let k = |n: &str| format!("{key}.{n}");
+    let keys = [k("twists"), k("perturbation"), k("points")];
+    let deps: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
+    let turn = (tw + eps) * 2.0 * PI / l;
+    let min_points = num((2.0 * (tw + eps)).floor() + 1.0);
+    let (lead, fix) = if tw >= l / 2.0 {
+        let pmax = (l / 2.0 - eps).ceil() - 1.0;
+        (
+            format!(
+                "{key}.twists = {} with {key}.points = {} and perturbation = {}",
+                r.twists,
+                r.points,
+                num(r.perturbation)
+            ),
+            if pmax >= 0.0 {
+                format!("use points ≥ {min_points} or |twists| ≤ {pmax}")
+            } else {
+                format!("use points ≥ {min_points}")
+            },
+        )
+    } else {
+        (
+            format!(
+                "{key}.perturbation = {} with {key}.points = {} and twists = {}",
+                num(r.perturbation),
+                r.points,
+                r.twists
+            ),
+            format!(
+                "use points ≥ {min_points} or |perturbation| < {}",
+                approx(l / 2.0 - tw)
+            ),
+        )
+    };
+    p.push(
+        &deps,
+        format!(
+            "{lead}: D¹ may turn up to (|twists| + |perturbation|)·2π/points = {} rad per segment, \
+             not less than half a turn (π), so the initial Lk would alias; \
+             need |twists| + |perturbation| < points/2 = {} ({fix})",
+            approx(turn),
+            num(l / 2.0)
+        ),
+    );
+}

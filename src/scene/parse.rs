@@ -1,0 +1,565 @@
+//! TOML text to a [`Scene`], collecting every problem instead of stopping at
+//! the first.
+//!
+//! toml's recovering parser gives every syntax error it can get past and a
+//! document of what it could read; the walk below then checks each table's
+//! keys, types and array lengths itself (serde would stop at the first).
+//! A key that is missing or unreadable is recorded as `broken` so that the
+//! value checks that depend on it stay quiet instead of reporting a
+//! placeholder.
+
+use super::text::{ECHO_CHARS, echo, edit_distance, line_col, snippet};
+use super::{Domain, Fluid, Output, RodSpec, Scene, Shape, Time};
+use std::collections::HashSet;
+use std::ops::Range;
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+/// Syntax errors listed before the rest are summarised in one line.
+const MAX_SYNTAX: usize = 20;
+
+pub(super) struct Parsed {
+    pub scene: Scene,
+    pub problems: Vec<String>,
+    /// Keys (e.g. `rod[0].radius`) that are missing or unreadable.
+    pub broken: HashSet<String>,
+}
+
+/// A key, where it is written, and its value.
+type Entry<'a, 'i> = (&'a str, Range<usize>, &'a Spanned<DeValue<'i>>);
+
+/// One table of the file: its dotted path and its entries.
+struct Tab<'a, 'i> {
+    path: String,
+    entries: Vec<Entry<'a, 'i>>,
+}
+
+struct Walker<'t> {
+    text: &'t str,
+    problems: Vec<String>,
+    broken: HashSet<String>,
+    /// With syntax errors some keys may be on the lines the parser skipped,
+    /// so "missing" would be misleading: those keys are only marked broken.
+    quiet_missing: bool,
+    /// Lines with a syntax error: what the parser recovered there is a
+    /// guess, so keys written on them are marked broken, not checked.
+    bad_lines: HashSet<usize>,
+}
+
+const ROOT_KEYS: &[(&str, &str)] = &[
+    ("name", "a title in quotes"),
+    ("domain", "a [domain] table with length and cells"),
+    ("fluid", "a [fluid] table with density and viscosity"),
+    ("time", "a [time] table with dt and end"),
+    ("rod", "a [[rod]] table"),
+    ("output", "an [output] table"),
+];
+const DOMAIN_KEYS: &[(&str, &str)] = &[
+    ("length", "the edge of the periodic cube, cm"),
+    ("cells", "grid points per direction, a power of two"),
+];
+const FLUID_KEYS: &[(&str, &str)] = &[("density", "ρ, g/cm³"), ("viscosity", "μ, g/(cm·s)")];
+const TIME_KEYS: &[(&str, &str)] = &[("dt", "Δt, s"), ("end", "the simulated end time, s")];
+const ROD_KEYS: &[(&str, &str)] = &[
+    ("shape", "\"twisted-ring\""),
+    ("radius", "the unstressed radius r0, cm"),
+    ("points", "the number of rod points"),
+    (
+        "twists",
+        "the intrinsic twist p, full turns of D¹ about the ring",
+    ),
+    ("perturbation", "ε of (21)-(22)"),
+    ("bend_modulus", "a, dyne·cm²"),
+    ("twist_modulus", "a3, dyne·cm²"),
+    ("shear_modulus", "b1 = b2, dyne"),
+    ("stretch_modulus", "b3, dyne"),
+    ("center", "[x, y, z] in cm"),
+    ("delta_width", "the δ width c, cm"),
+];
+const OUTPUT_KEYS: &[(&str, &str)] = &[
+    ("diagnostics_every", "steps between diagnostics rows"),
+    ("rod_every", "steps between rod snapshots"),
+    ("frames_every", "steps between frames"),
+    ("frame_size", "[width, height] in pixels"),
+    ("tracers", "the number of fluid markers"),
+    ("fields_every", "steps between field snapshots"),
+    ("checkpoint_every", "steps between checkpoints"),
+];
+
+pub(super) fn parse(text: &str) -> Parsed {
+    let (doc, mut errors) = DeTable::parse_recoverable(text);
+    // In file order, whatever order the parser found them in.
+    errors.sort_by_key(|e| e.span().map_or(0, |s| s.start));
+    let mut w = Walker {
+        text,
+        problems: Vec::new(),
+        broken: HashSet::new(),
+        quiet_missing: !errors.is_empty(),
+        bad_lines: errors
+            .iter()
+            .filter_map(|e| e.span())
+            .flat_map(|s| [line_col(text, s.start).0, line_col(text, s.end).0])
+            .collect(),
+    };
+    for e in errors.iter().take(MAX_SYNTAX) {
+        w.problems.push(syntax_problem(text, e));
+    }
+    if errors.len() > MAX_SYNTAX {
+        w.problems.push(format!(
+            "… and {} more syntax errors; fix the ones above first",
+            errors.len() - MAX_SYNTAX
+        ));
+    }
+    let root = w.tab(String::new(), doc.get_ref(), ROOT_KEYS);
+    let scene = w.scene(&root);
+    Parsed {
+        scene,
+        problems: w.problems,
+        broken: w.broken,
+    }
+}
+
+fn syntax_problem(text: &str, e: &toml::de::Error) -> String {
+    let msg = echo(e.message().trim(), 2 * ECHO_CHARS);
+    match e.span() {
+        Some(span) => {
+            let (line, col) = line_col(text, span.start);
+            format!(
+                "TOML syntax at line {line}, column {col}: {msg}\n    line {line}: {}",
+                snippet(text, span.start)
+            )
+        }
+        None => format!("TOML syntax: {msg}"),
+    }
+}
+
+fn join(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+impl<'t> Walker<'t> {
+    /// The entries of `table`, after reporting every key not in `known`.
+    fn tab<'a, 'i>(
+        &mut self,
+        path: String,
+        table: &'a DeTable<'i>,
+        known: &[(&str, &str)],
+    ) -> Tab<'a, 'i> {
+        let mut entries = Vec::new();
+        for (k, v) in table.iter() {
+            let name: &str = k.get_ref();
+            if known.iter().any(|(n, _)| *n == name) {
+                entries.push((name, k.span(), v));
+                continue;
+            }
+            let names: Vec<&str> = known.iter().map(|(n, _)| *n).collect();
+            let hint = if name.len() <= 64 {
+                names
+                    .iter()
+                    .filter(|n| edit_distance(name, n) <= 2)
+                    .min_by_key(|n| edit_distance(name, n))
+                    .map(|n| format!("did you mean `{n}`? "))
+                    .unwrap_or_default()
+            } else {
+                String::new()
+            };
+            let place = if path.is_empty() {
+                "at the top level".to_string()
+            } else {
+                format!("in [{path}]")
+            };
+            self.problems.push(format!(
+                "{}: unknown key {place} ({}); {hint}known keys: {}",
+                echo(&join(&path, name), ECHO_CHARS),
+                self.at(k.span()),
+                names.join(", ")
+            ));
+        }
+        Tab { path, entries }
+    }
+
+    fn at(&self, span: Range<usize>) -> String {
+        let (line, col) = line_col(self.text, span.start);
+        format!("line {line}, column {col}")
+    }
+
+    /// What the user wrote for a value, safe to print.
+    fn shown(&self, span: Range<usize>) -> String {
+        echo(self.text.get(span).unwrap_or("?").trim(), ECHO_CHARS)
+    }
+
+    fn lookup<'a, 'i>(
+        &mut self,
+        t: &Tab<'a, 'i>,
+        key: &str,
+        required: bool,
+    ) -> Option<&'a Spanned<DeValue<'i>>> {
+        let full = join(&t.path, key);
+        let found = t.entries.iter().find(|(k, ..)| *k == key);
+        if let Some((_, at, v)) = found {
+            let lines = [
+                line_col(self.text, at.start).0,
+                line_col(self.text, v.span().start).0,
+            ];
+            if lines.iter().any(|l| self.bad_lines.contains(l)) {
+                self.broken.insert(full);
+                return None;
+            }
+        }
+        let found = found.map(|(_, _, v)| *v);
+        if found.is_none() && required {
+            if !self.quiet_missing {
+                let desc = ROOT_KEYS
+                    .iter()
+                    .chain(DOMAIN_KEYS)
+                    .chain(FLUID_KEYS)
+                    .chain(TIME_KEYS)
+                    .chain(ROD_KEYS)
+                    .find(|(k, _)| *k == key)
+                    .map_or("", |(_, d)| d);
+                let add = if t.path.is_empty() {
+                    desc.to_string()
+                } else {
+                    let table = if t.path.starts_with("rod[") {
+                        "the [[rod]] table".to_string()
+                    } else {
+                        format!("[{}]", t.path)
+                    };
+                    format!("`{key} = …` ({desc}) to {table}")
+                };
+                self.problems.push(format!("{full} is missing: add {add}"));
+            }
+            self.broken.insert(full);
+        }
+        found
+    }
+
+    /// Read `key` with `conv`; on a problem record it and mark the key broken.
+    fn get<T>(
+        &mut self,
+        t: &Tab,
+        key: &str,
+        required: bool,
+        conv: impl Fn(&DeValue) -> Result<T, String>,
+    ) -> Option<T> {
+        let v = self.lookup(t, key, required)?;
+        match conv(v.get_ref()) {
+            Ok(x) => Some(x),
+            Err(why) => {
+                let full = join(&t.path, key);
+                self.problems.push(format!(
+                    "{full} = {}: {why} ({})",
+                    self.shown(v.span()),
+                    self.at(v.span())
+                ));
+                self.broken.insert(full);
+                None
+            }
+        }
+    }
+
+    fn f64(&mut self, t: &Tab, key: &str) -> f64 {
+        self.get(t, key, true, as_f64).unwrap_or(f64::NAN)
+    }
+
+    fn usize(&mut self, t: &Tab, key: &str, required: bool) -> Option<usize> {
+        self.get(t, key, required, |v| {
+            as_int(v, 0, i128::from(u32::MAX), "a whole number ≥ 0").map(|i| i as usize)
+        })
+    }
+
+    fn u64(&mut self, t: &Tab, key: &str, default: u64) -> u64 {
+        self.get(t, key, false, |v| {
+            as_int(v, 0, i128::from(i64::MAX), "a whole number of steps ≥ 0").map(|i| i as u64)
+        })
+        .unwrap_or(default)
+    }
+
+    /// A sub-table of the root; a missing or mistyped one marks all its keys broken.
+    fn table<'a, 'i>(
+        &mut self,
+        root: &Tab<'a, 'i>,
+        key: &str,
+        keys: &[(&str, &str)],
+        required: bool,
+    ) -> Option<Tab<'a, 'i>> {
+        let found = self.lookup(root, key, required);
+        let table = match found.map(|v| (v, v.get_ref())) {
+            Some((_, DeValue::Table(t))) => Some(t),
+            Some((v, other)) => {
+                self.problems.push(format!(
+                    "{key} = {}: must be a table written [{key}] on its own line, not {} ({})",
+                    self.shown(v.span()),
+                    article(other.type_str()),
+                    self.at(v.span())
+                ));
+                None
+            }
+            None => None,
+        };
+        match table {
+            Some(t) => Some(self.tab(key.to_string(), t, keys)),
+            None => {
+                for (k, _) in keys {
+                    self.broken.insert(join(key, k));
+                }
+                None
+            }
+        }
+    }
+
+    fn scene(&mut self, root: &Tab) -> Scene {
+        let name = self
+            .get(root, "name", true, |v| match v {
+                DeValue::String(s) => Ok(s.to_string()),
+                other => Err(format!(
+                    "must be a title in quotes, not {}",
+                    article(other.type_str())
+                )),
+            })
+            .unwrap_or_default();
+        let domain = match self.table(root, "domain", DOMAIN_KEYS, true) {
+            Some(t) => Domain {
+                length: self.f64(&t, "length"),
+                cells: self.usize(&t, "cells", true).unwrap_or(0),
+            },
+            None => Domain {
+                length: f64::NAN,
+                cells: 0,
+            },
+        };
+        let fluid = match self.table(root, "fluid", FLUID_KEYS, true) {
+            Some(t) => Fluid {
+                density: self.f64(&t, "density"),
+                viscosity: self.f64(&t, "viscosity"),
+            },
+            None => Fluid {
+                density: f64::NAN,
+                viscosity: f64::NAN,
+            },
+        };
+        let time = match self.table(root, "time", TIME_KEYS, true) {
+            Some(t) => Time {
+                dt: self.f64(&t, "dt"),
+                end: self.f64(&t, "end"),
+            },
+            None => Time {
+                dt: f64::NAN,
+                end: f64::NAN,
+            },
+        };
+        let rod = self.rods(root);
+        let output = match self.table(root, "output", OUTPUT_KEYS, false) {
+            Some(t) => self.output(&t),
+            None => Output::default(),
+        };
+        Scene {
+            name,
+            domain,
+            fluid,
+            time,
+            rod,
+            output,
+        }
+    }
+
+    fn rods(&mut self, root: &Tab) -> Vec<RodSpec> {
+        let Some(v) = self.lookup(root, "rod", true) else {
+            self.broken.insert("rod".into());
+            return Vec::new();
+        };
+        let items: Vec<&Spanned<DeValue>> = match v.get_ref() {
+            DeValue::Array(a) => a.iter().collect(),
+            DeValue::Table(_) => {
+                self.problems.push(format!(
+                    "rod: must be written [[rod]] (double brackets: a list with one table per rod), not [rod] ({})",
+                    self.at(v.span())
+                ));
+                self.broken.insert("rod".into());
+                return Vec::new();
+            }
+            other => {
+                self.problems.push(format!(
+                    "rod = {}: must be a [[rod]] table, not {} ({})",
+                    self.shown(v.span()),
+                    article(other.type_str()),
+                    self.at(v.span())
+                ));
+                self.broken.insert("rod".into());
+                return Vec::new();
+            }
+        };
+        let mut rods = Vec::new();
+        for (i, item) in items.into_iter().enumerate() {
+            let path = format!("rod[{i}]");
+            let DeValue::Table(t) = item.get_ref() else {
+                self.problems.push(format!(
+                    "{path} = {}: must be a table of rod keys, not {} ({})",
+                    self.shown(item.span()),
+                    article(item.get_ref().type_str()),
+                    self.at(item.span())
+                ));
+                for (k, _) in ROD_KEYS {
+                    self.broken.insert(join(&path, k));
+                }
+                // Still counted, so "2 rods given" stays true.
+                rods.push(placeholder_rod());
+                continue;
+            };
+            let t = self.tab(path, t, ROD_KEYS);
+            rods.push(self.rod(&t));
+        }
+        rods
+    }
+
+    fn rod(&mut self, t: &Tab) -> RodSpec {
+        let shape = self
+            .get(t, "shape", true, |v| match v {
+                DeValue::String(s) if s.as_ref() == "twisted-ring" => Ok(Shape::TwistedRing),
+                DeValue::String(_) => {
+                    Err("unknown shape; the only shape is \"twisted-ring\"".into())
+                }
+                other => Err(format!(
+                    "must be \"twisted-ring\" in quotes, not {}",
+                    article(other.type_str())
+                )),
+            })
+            .unwrap_or(Shape::TwistedRing);
+        RodSpec {
+            shape,
+            radius: self.f64(t, "radius"),
+            points: self.usize(t, "points", true).unwrap_or(0),
+            twists: self
+                .get(t, "twists", true, |v| {
+                    as_int(
+                        v,
+                        i128::from(i32::MIN),
+                        i128::from(i32::MAX),
+                        "a whole number of turns",
+                    )
+                    .map(|i| i as i32)
+                })
+                .unwrap_or(0),
+            perturbation: self.f64(t, "perturbation"),
+            bend_modulus: self.f64(t, "bend_modulus"),
+            twist_modulus: self.f64(t, "twist_modulus"),
+            shear_modulus: self.f64(t, "shear_modulus"),
+            stretch_modulus: self.f64(t, "stretch_modulus"),
+            center: self.get(t, "center", false, |v| {
+                let a = as_array(v, 3, "[x, y, z] in cm")?;
+                let mut c = [0.0; 3];
+                for (ci, e) in c.iter_mut().zip(a) {
+                    *ci = as_f64(e).map_err(|w| format!("each of [x, y, z] {w}"))?;
+                }
+                Ok(c)
+            }),
+            delta_width: self.get(t, "delta_width", false, as_f64),
+        }
+    }
+
+    fn output(&mut self, t: &Tab) -> Output {
+        let d = Output::default();
+        Output {
+            diagnostics_every: self.u64(t, "diagnostics_every", d.diagnostics_every),
+            rod_every: self.u64(t, "rod_every", d.rod_every),
+            frames_every: self.u64(t, "frames_every", d.frames_every),
+            frame_size: self
+                .get(t, "frame_size", false, |v| {
+                    let a = as_array(v, 2, "[width, height] in pixels")?;
+                    let mut s = [0u32; 2];
+                    for (si, e) in s.iter_mut().zip(a) {
+                        *si = as_int(e, 0, i128::from(u32::MAX), "a whole number of pixels")
+                            .map_err(|w| format!("width and height {w}"))?
+                            as u32;
+                    }
+                    Ok(s)
+                })
+                .unwrap_or(d.frame_size),
+            tracers: self.usize(t, "tracers", false).unwrap_or(d.tracers),
+            fields_every: self.u64(t, "fields_every", d.fields_every),
+            checkpoint_every: self.u64(t, "checkpoint_every", d.checkpoint_every),
+        }
+    }
+}
+
+fn placeholder_rod() -> RodSpec {
+    RodSpec {
+        shape: Shape::TwistedRing,
+        radius: f64::NAN,
+        points: 0,
+        twists: 0,
+        perturbation: f64::NAN,
+        bend_modulus: f64::NAN,
+        twist_modulus: f64::NAN,
+        shear_modulus: f64::NAN,
+        stretch_modulus: f64::NAN,
+        center: None,
+        delta_width: None,
+    }
+}
+
+fn article(type_str: &str) -> String {
+    match type_str {
+        "array" | "integer" => format!("an {type_str}"),
+        t => format!("a {t}"),
+    }
+}
+
+fn parse_int(s: &str, radix: u32) -> Option<i128> {
+    i128::from_str_radix(s, radix).ok()
+}
+
+fn as_f64(v: &DeValue) -> Result<f64, String> {
+    match v {
+        DeValue::Float(f) => {
+            let s = f.as_str();
+            match s.parse::<f64>() {
+                Ok(x) if x.is_infinite() && !s.contains("inf") => {
+                    Err("is beyond the range of a double (about ±1.8e308)".into())
+                }
+                Ok(x) => Ok(x),
+                Err(_) => Err("is not a number".into()),
+            }
+        }
+        DeValue::Integer(i) => parse_int(i.as_str(), i.radix())
+            .map(|x| x as f64)
+            .ok_or_else(|| "is not a number".into()),
+        other => Err(format!(
+            "must be a number, not {}",
+            article(other.type_str())
+        )),
+    }
+}
+
+fn as_int(v: &DeValue, lo: i128, hi: i128, what: &str) -> Result<i128, String> {
+    match v {
+        DeValue::Integer(i) => match parse_int(i.as_str(), i.radix()) {
+            Some(x) if (lo..=hi).contains(&x) => Ok(x),
+            _ => Err(format!("must be {what} in {lo}..={hi}")),
+        },
+        DeValue::Float(_) => Err(format!("must be {what}, written without a decimal point")),
+        other => Err(format!("must be {what}, not {}", article(other.type_str()))),
+    }
+}
+
+fn as_array<'a, 'i>(
+    v: &'a DeValue<'i>,
+    len: usize,
+    what: &str,
+) -> Result<Vec<&'a DeValue<'i>>, String> {
+    match v {
+        DeValue::Array(a) if a.len() == len => Ok(a.iter().map(|e| e.get_ref()).collect()),
+        DeValue::Array(a) => Err(format!(
+            "must be an array of exactly {len} values, {what}; it has {}",
+            a.len()
+        )),
+        other => Err(format!(
+            "must be an array of {len} values, {what}, not {}",
+            article(other.type_str())
+        )),
+    }
+}
