@@ -234,14 +234,14 @@ fn mutate(
         }
         8 => {
             let i = rng.below(lines.len());
-            let c: &str = *rng.pick(CONTROL);
+            let c = rng.pick(CONTROL).to_string();
             let pos = rng.next() as usize;
             let l = &mut lines[i];
             let at = (0..=l.len())
                 .filter(|&j| l.is_char_boundary(j))
                 .nth(pos % (l.chars().count() + 1))
                 .unwrap_or(0);
-            l.insert_str(at, c);
+            l.insert_str(at, &c);
             ("control character", None)
         }
         9 => {

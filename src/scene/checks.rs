@@ -41,6 +41,10 @@ fn positive(p: &mut Problems, key: &str, v: f64) {
 /// (an FFT of 1024³ points adds 10⁹ terms) and products of a few scaled
 /// quantities must not reach overflow or the subnormals.
 pub(super) const HEADROOM: f64 = 1e6;
+const HEADROOM_TEXT: &str = "1e6";
+
+/// A quantity a step forms, its value, and the keys (with values) it is made of.
+type Derived = (String, f64, Vec<(String, f64)>);
 
 /// The magnitudes a precision holds with [`HEADROOM`] to spare.
 pub(super) struct Span {
@@ -103,7 +107,7 @@ impl Scene {
                         num(dt)
                     ),
                 );
-            } else if !(end / dt <= MAX_STEPS as f64) {
+            } else if end / dt > MAX_STEPS as f64 {
                 p.push(
                     &["time.dt", "time.end"],
                     format!(
@@ -198,7 +202,7 @@ impl Scene {
                         num(v),
                         s.range(),
                         s.name,
-                        format!("{HEADROOM:e}")
+                        HEADROOM_TEXT
                     ),
                 );
             }
@@ -228,7 +232,7 @@ impl Scene {
         }
         let h = self.h();
         // (quantity, its value, the keys it is made of with their values)
-        let mut derived: Vec<(String, f64, Vec<(String, f64)>)> = Vec::new();
+        let mut derived: Vec<Derived> = Vec::new();
         let (l, n) = (d.length, d.cells as f64);
         let grid = vec![
             ("domain.length".to_string(), l),
@@ -306,7 +310,7 @@ impl Scene {
                     approx(v),
                     s.range(),
                     s.name,
-                    format!("{HEADROOM:e}"),
+                    HEADROOM_TEXT,
                     names.join(" / ")
                 ),
             );
@@ -449,7 +453,7 @@ fn equilibrium(p: &mut Problems, key: &str, r: &RodSpec) {
     let deps: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
     let limit = b * r0 * r0 + a3;
     let denom = limit - a;
-    if !(denom > 0.0) {
+    if denom.is_nan() || denom <= 0.0 {
         // The moduli, not the twist, are out of range: no twisted ring of
         // this bend modulus is an equilibrium, whatever p is.
         p.push(
@@ -470,7 +474,7 @@ fn equilibrium(p: &mut Problems, key: &str, r: &RodSpec) {
         return;
     }
     let sin_beta = -a3 * f64::from(r.twists) / denom;
-    if !(sin_beta.abs() < 1.0) {
+    if sin_beta.is_nan() || sin_beta.abs() >= 1.0 {
         // |p| < denom/a3; the largest whole |p| strictly below it.
         let bound = denom / a3;
         let pmax = if bound > 1e12 {

@@ -50,15 +50,13 @@ pub fn approx(v: f64) -> String {
 /// escaped, cut after `max` characters with `…` and the size left out.
 pub fn echo(s: &str, max: usize) -> String {
     let mut out = String::new();
-    let mut shown = 0;
-    for (i, c) in s.char_indices() {
+    for (shown, (i, c)) in s.char_indices().enumerate() {
         if shown >= max {
             out.push('…');
             out.push_str(&format!(" ({} more bytes)", s.len() - i));
             return out;
         }
         push_escaped(&mut out, c);
-        shown += 1;
     }
     out
 }
