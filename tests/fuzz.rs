@@ -273,6 +273,15 @@ fn mutate(
             } else {
                 100_000 + rng.below(300_000)
             };
+            if rng.below(4) == 0 {
+                // Many short lines instead: tens of thousands of problems.
+                let at = rng.below(lines.len() + 1);
+                let many: Vec<String> = (0..20_000 + rng.below(40_000))
+                    .map(|j| format!("k{j} = {j}"))
+                    .collect();
+                lines.splice(at..at, many);
+                return ("many lines", None);
+            }
             let fill = "z".repeat(n);
             let i = rng.below(lines.len() + 1);
             let line = match rng.below(4) {

@@ -461,3 +461,23 @@ fn values_outside_the_backend_precision_are_refused() {
             .unwrap_or_else(|e| panic!("{k}: {e}"));
     }
 }
+
+#[test]
+fn a_file_of_many_problems_is_refused_fast_with_a_capped_list() {
+    // ~1 MiB of unknown keys: 80 000 problems, 50 listed.
+    let mut q = quick();
+    for i in 0..80_000 {
+        q.push_str(&format!("k{i} = 1\n"));
+    }
+    assert!(q.len() < MAX_SCENE_BYTES, "{}", q.len());
+    let t = std::time::Instant::now();
+    let e = error_of(&q);
+    // Measured ~0.3 s in the dev profile.
+    assert!(t.elapsed().as_secs_f64() < 10.0, "{:?}", t.elapsed());
+    assert!(
+        e.contains("… and 79950 more problems"),
+        "{}",
+        &e[e.len() - 300..]
+    );
+    assert_eq!(e.lines().filter(|l| l.starts_with("  - ")).count(), 51);
+}

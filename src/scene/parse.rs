@@ -8,7 +8,7 @@
 //! value checks that depend on it stay quiet instead of reporting a
 //! placeholder.
 
-use super::text::{ECHO_CHARS, echo, edit_distance, line_col, snippet};
+use super::text::{ECHO_CHARS, LineIndex, echo, edit_distance, snippet};
 use super::{Domain, Fluid, Output, RodSpec, Scene, Shape, Time};
 use std::collections::HashSet;
 use std::ops::Range;
@@ -36,6 +36,7 @@ struct Tab<'a, 'i> {
 
 struct Walker<'t> {
     text: &'t str,
+    lines: LineIndex<'t>,
     problems: Vec<String>,
     broken: HashSet<String>,
     /// With syntax errors some keys may be on the lines the parser skipped,
@@ -90,19 +91,22 @@ pub(super) fn parse(text: &str) -> Parsed {
     let (doc, mut errors) = DeTable::parse_recoverable(text);
     // In file order, whatever order the parser found them in.
     errors.sort_by_key(|e| e.span().map_or(0, |s| s.start));
+    let lines = LineIndex::new(text);
+    let bad_lines = errors
+        .iter()
+        .filter_map(|e| e.span())
+        .flat_map(|s| [lines.line(s.start), lines.line(s.end)])
+        .collect();
     let mut w = Walker {
         text,
+        lines,
         problems: Vec::new(),
         broken: HashSet::new(),
         quiet_missing: !errors.is_empty(),
-        bad_lines: errors
-            .iter()
-            .filter_map(|e| e.span())
-            .flat_map(|s| [line_col(text, s.start).0, line_col(text, s.end).0])
-            .collect(),
+        bad_lines,
     };
     for e in errors.iter().take(MAX_SYNTAX) {
-        w.problems.push(syntax_problem(text, e));
+        w.problems.push(syntax_problem(text, &w.lines, e));
     }
     if errors.len() > MAX_SYNTAX {
         w.problems.push(format!(
@@ -119,11 +123,11 @@ pub(super) fn parse(text: &str) -> Parsed {
     }
 }
 
-fn syntax_problem(text: &str, e: &toml::de::Error) -> String {
+fn syntax_problem(text: &str, lines: &LineIndex, e: &toml::de::Error) -> String {
     let msg = echo(e.message().trim(), 2 * ECHO_CHARS);
     match e.span() {
         Some(span) => {
-            let (line, col) = line_col(text, span.start);
+            let (line, col) = lines.line_col(span.start);
             format!(
                 "TOML syntax at line {line}, column {col}: {msg}\n    line {line}: {}",
                 snippet(text, span.start)
@@ -183,7 +187,7 @@ impl<'t> Walker<'t> {
     }
 
     fn at(&self, span: Range<usize>) -> String {
-        let (line, col) = line_col(self.text, span.start);
+        let (line, col) = self.lines.line_col(span.start);
         format!("line {line}, column {col}")
     }
 
@@ -201,10 +205,7 @@ impl<'t> Walker<'t> {
         let full = join(&t.path, key);
         let found = t.entries.iter().find(|(k, ..)| *k == key);
         if let Some((_, at, v)) = found {
-            let lines = [
-                line_col(self.text, at.start).0,
-                line_col(self.text, v.span().start).0,
-            ];
+            let lines = [self.lines.line(at.start), self.lines.line(v.span().start)];
             if lines.iter().any(|l| self.bad_lines.contains(l)) {
                 self.broken.insert(full);
                 return None;
