@@ -107,11 +107,6 @@ impl<'t> LineIndex<'t> {
     }
 }
 
-/// 1-based line and column (in characters) of byte `offset` of `text`.
-pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    LineIndex::new(text).line_col(offset)
-}
-
 /// 1-based line and column of byte `offset` in raw bytes (for text that is
 /// not valid UTF-8: the column counts bytes).
 pub fn line_col_bytes(bytes: &[u8], offset: usize) -> (usize, usize) {
@@ -163,6 +158,10 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn line_col(text: &str, offset: usize) -> (usize, usize) {
+        LineIndex::new(text).line_col(offset)
+    }
 
     #[test]
     fn numbers_are_short() {
