@@ -481,3 +481,15 @@ fn a_file_of_many_problems_is_refused_fast_with_a_capped_list() {
     );
     assert_eq!(e.lines().filter(|l| l.starts_with("  - ")).count(), 51);
 }
+
+#[test]
+fn many_syntax_errors_are_listed_up_to_twenty_then_summarised() {
+    let mut q = quick();
+    for _ in 0..30 {
+        q.push_str("= 1\n");
+    }
+    let e = error_of(&q);
+    let listed = e.matches("TOML syntax at line").count();
+    assert_eq!(listed, 20, "{e}");
+    assert!(e.contains("more syntax errors, from line"), "{e}");
+}

@@ -109,8 +109,17 @@ pub(super) fn parse(text: &str) -> Parsed {
         w.problems.push(syntax_problem(text, &w.lines, e));
     }
     if errors.len() > MAX_SYNTAX {
+        let rest: Vec<usize> = errors[MAX_SYNTAX..]
+            .iter()
+            .filter_map(|e| e.span())
+            .map(|s| w.lines.line(s.start))
+            .collect();
+        let (first, last) = (
+            rest.iter().min().copied().unwrap_or(0),
+            rest.iter().max().copied().unwrap_or(0),
+        );
         w.problems.push(format!(
-            "… and {} more syntax errors; fix the ones above first",
+            "… and {} more syntax errors, from line {first} to line {last}; fix the ones above first",
             errors.len() - MAX_SYNTAX
         ));
     }
