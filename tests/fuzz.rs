@@ -398,7 +398,7 @@ fn check_accepted(s: &Scene) -> Result<(), String> {
             return Err("initial rod not finite".into());
         }
         // The ring is planar (Wr = 0) so Lk = Tw = twists exactly when
-        // no segment aliases; measured |Lk − p| below 1e-9 in every case.
+        // no segment aliases; no accepted case of 2 × 20 000 came near 1e-6.
         let lk = ibrod::rod::topology::link(&rod);
         if (lk - f64::from(r.twists)).abs() > 1e-6 {
             return Err(format!("initial Lk = {lk}, twists = {}", r.twists));
