@@ -6,7 +6,7 @@ use ibrod::fluid::gpu::fluid::FftKind;
 use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::output::slug;
 use ibrod::run::{Ending, Interrupted, Progress, Session};
-use ibrod::scene::{BUILTIN, Scene, steps_for};
+use ibrod::scene::{BUILTIN, Scene, check_step_count, num, steps_for};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -456,12 +456,18 @@ fn run(
 ) -> Result<()> {
     let (key, scene) = Scene::load(scene_arg)?;
     let steps = match (steps, end) {
-        (Some(n), _) => n,
+        (Some(n), _) => {
+            check_step_count(n, &format!("--steps {n}"))?;
+            n
+        }
         (None, Some(t)) => {
             if !(t.is_finite() && t > 0.0) {
-                anyhow::bail!("--end {t}: must be a finite time > 0 s");
+                anyhow::bail!("--end {}: must be a finite time > 0 s", num(t));
             }
-            steps_for(t, scene.time.dt)
+            let n = steps_for(t, scene.time.dt);
+            let what = format!("--end {} with time.dt = {} s", num(t), num(scene.time.dt));
+            check_step_count(n, &what)?;
+            n
         }
         (None, None) => scene.steps(),
     };

@@ -6,8 +6,8 @@
 //! reported at once so a user fixes a file in one pass. What is echoed back
 //! is capped and escaped, numbers are printed short.
 
-use crate::fluid::Precision;
 use crate::fluid::Grid;
+use crate::fluid::Precision;
 use crate::rod::{Material, TwistedRing};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -18,6 +18,8 @@ use std::path::Path;
 mod checks;
 mod parse;
 mod text;
+
+pub use text::num;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,7 +1,7 @@
 //! Backend selection: which fluid backend a run gets. The only module that
 //! knows both backends, so neither depends on the other (nor on this).
 
-use crate::fluid::FluidBackend;
+use crate::fluid::{FluidBackend, Precision};
 
 /// Which backend a run asks for.
 #[derive(
@@ -49,21 +49,27 @@ pub fn create(
         dt: scene.time.dt,
     };
     let name = crate::device::requested_name(gpu.adapter.as_deref());
+    // Refuse a scene the backend's precision cannot hold before allocating.
+    let open_cpu = || -> anyhow::Result<Box<dyn FluidBackend>> {
+        scene.validate_for_precision(Precision::F64)?;
+        Ok(Box::new(crate::fluid::CpuFluid::try_new(params)?))
+    };
     let open_gpu = || -> anyhow::Result<Box<dyn FluidBackend>> {
+        scene.validate_for_precision(Precision::F32)?;
         let ctx = crate::device::GpuContext::open(name.as_deref())?;
         Ok(Box::new(crate::fluid::gpu::fluid::GpuFluid::new(
             ctx, params, gpu.fft,
         )?))
     };
     match kind {
-        BackendKind::Cpu => Ok(Box::new(crate::fluid::CpuFluid::try_new(params)?)),
+        BackendKind::Cpu => open_cpu(),
         BackendKind::Gpu => open_gpu(),
         BackendKind::Auto => {
             // An explicitly named adapter means the user wants the GPU.
             if name.is_some() || crate::device::hardware_available() {
                 open_gpu()
             } else {
-                Ok(Box::new(crate::fluid::CpuFluid::try_new(params)?))
+                open_cpu()
             }
         }
     }

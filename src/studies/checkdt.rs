@@ -149,6 +149,7 @@ pub fn search(
         "--steps {steps}: a trial needs at least 10 steps to show an instability"
     );
     ensure!(refine <= 10, "--refine {refine}: at most 10 bisections");
+    crate::scene::check_step_count(steps, &format!("--steps {steps}"))?;
     let dt0 = scene.time.dt;
     let mut trials = Vec::new();
     let mut run = |dt: f64, trials: &mut Vec<Trial>| -> Result<bool> {
