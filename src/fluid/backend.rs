@@ -84,6 +84,20 @@ pub trait FluidBackend {
     /// Bytes of grid memory one step must read and write, each field once per
     /// pass (docs/numerics.md §14): the floor that bandwidth sets on a step.
     fn bytes_per_step(&self) -> u64;
+
+    /// (phase, bytes) of the same model split by phase, in step order; the
+    /// values sum to `bytes_per_step`. Empty where a backend gives only the
+    /// total.
+    fn phase_bytes(&self) -> Vec<(String, u64)> {
+        Vec::new()
+    }
+
+    /// Measure the device's copy bandwidth, GB/s of read + write (for
+    /// `ibrod bench`'s floor ratio; a run never calls it). None where the
+    /// backend has no device to measure or the measurement failed.
+    fn measure_bandwidth(&mut self) -> Option<f64> {
+        None
+    }
 }
 
 /// Floating-point precision of a backend's grid fields.

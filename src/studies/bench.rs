@@ -1,6 +1,9 @@
 //! `ibrod bench`: ms per step of a backend on the paper's ring at several
 //! grid sizes, printed as a table (and JSON), next to the time of the six
-//! 3D real FFTs a step needs — the floor a step cannot go below.
+//! 3D real FFTs a step needs — the floor a step cannot go below. On the GPU
+//! it also gives the modelled bytes of each phase and, with the device's
+//! measured copy bandwidth, how far the step is from its byte floor
+//! (docs/numerics.md §14).
 
 use crate::fluid::{BackendKind, GpuOptions, create};
 use crate::run::{Run, Schedule, Session, Writer};
@@ -32,6 +35,15 @@ pub struct BenchRow {
     pub effective_gb_per_s: f64,
     /// Device time per phase of the median-ranked step (GPU with timestamps).
     pub phases_ms: Vec<(String, f64)>,
+    /// Modelled bytes per phase, summing to bytes_per_step (empty where the
+    /// backend gives only the total, as the CPU does).
+    pub phase_bytes: Vec<(String, u64)>,
+    /// The device's measured copy bandwidth (read + write), GB/s; measured
+    /// once per report, on the first size's backend.
+    pub device_gb_per_s: Option<f64>,
+    /// Median step time over the byte floor, bytes_per_step / device_gb_per_s:
+    /// 1 is a step that moves only its modelled bytes at copy speed.
+    pub floor_ratio: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -141,6 +153,8 @@ pub fn measure(
     let machine = machine_description();
     let mut rows = Vec::new();
     let mut skipped = Vec::new();
+    // The device, not the grid, sets the bandwidth: measure it once.
+    let mut device_gb_per_s: Option<Option<f64>> = None;
     for (i, &n) in cells.iter().enumerate() {
         let np = points.get(i).copied().unwrap_or((100 * n / 32).max(8));
         let scene = scene_for(n, np)?;
@@ -158,6 +172,7 @@ pub fn measure(
         let name = backend.describe();
         let profiled = backend.enable_profiling().is_ok();
         let bytes = backend.bytes_per_step();
+        let phase_bytes = backend.phase_bytes();
         let mut session = Session::detached_on(&scene, kind, backend, Schedule::NEVER);
         session
             .run_quietly(3)
@@ -183,6 +198,8 @@ pub fn measure(
             .position(|&t| t == sorted[sorted.len() / 2])
             .unwrap_or(0);
         let phases_ms = phases.get(mid).cloned().unwrap_or_default();
+        // After the timed steps, so its buffers are not held during them.
+        let bw = *device_gb_per_s.get_or_insert_with(|| session.sim.backend.measure_bandwidth());
         let rod = &mut session.sim.rod;
         let mut loads = rod.loads();
         let t = Instant::now();
@@ -204,6 +221,9 @@ pub fn measure(
             bytes_per_step: bytes,
             effective_gb_per_s: bytes as f64 / (med * 1e-3) / 1e9,
             phases_ms,
+            phase_bytes,
+            device_gb_per_s: bw,
+            floor_ratio: bw.map(|g| floor_ratio(med, bytes, g)),
         });
     }
     Ok(BenchReport {
@@ -245,6 +265,46 @@ pub fn run(
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// A time over the time `bytes` take at `gb_per_s`.
+fn floor_ratio(ms: f64, bytes: u64, gb_per_s: f64) -> f64 {
+    ms * 1e-3 / (bytes as f64 / (gb_per_s * 1e9))
+}
+
+/// One phase of a row: its name, device ms (when timed), modelled bytes,
+/// effective GB/s and ratio to its floor (when both are known).
+struct PhaseLine<'a> {
+    name: &'a str,
+    ms: Option<f64>,
+    bytes: u64,
+    gb_per_s: Option<f64>,
+    floor_ratio: Option<f64>,
+}
+
+/// The phases of a row with modelled bytes, in step order, joined with
+/// their device times by name.
+fn phase_lines(r: &BenchRow) -> Vec<PhaseLine<'_>> {
+    r.phase_bytes
+        .iter()
+        .map(|(name, bytes)| {
+            let ms = r.phases_ms.iter().find(|(k, _)| k == name).map(|(_, v)| *v);
+            let timed = ms.filter(|&t| t > 0.0 && *bytes > 0);
+            PhaseLine {
+                name,
+                ms,
+                bytes: *bytes,
+                gb_per_s: timed.map(|t| *bytes as f64 / (t * 1e-3) / 1e9),
+                floor_ratio: timed
+                    .zip(r.device_gb_per_s)
+                    .map(|(t, g)| floor_ratio(t, *bytes, g)),
+            }
+        })
+        .collect()
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".into(), |x| format!("{x:.digits$}"))
 }
 
 fn print_table(report: &BenchReport) {
@@ -293,6 +353,35 @@ fn print_table(report: &BenchReport) {
                 "  {:>4}³: {}  (sum {total:.3}; rest of the step is upload, read-back and host)",
                 r.cells,
                 parts.join(", ")
+            );
+        }
+    }
+    for r in rows.iter().filter(|r| !r.phase_bytes.is_empty()) {
+        println!(
+            "{}³ against the byte floor (docs/numerics.md §14): device copy bandwidth {} GB/s, \
+             floor {} ms, step {:.3} ms = {} × floor",
+            r.cells,
+            opt(r.device_gb_per_s, 2),
+            opt(
+                r.device_gb_per_s
+                    .map(|g| r.bytes_per_step as f64 / (g * 1e9) * 1e3),
+                3
+            ),
+            r.median_ms_per_step,
+            opt(r.floor_ratio, 2)
+        );
+        println!(
+            "  {:<12} {:>9} {:>10} {:>9} {:>9}",
+            "phase", "ms", "MB", "GB/s", "× floor"
+        );
+        for p in phase_lines(r) {
+            println!(
+                "  {:<12} {:>9} {:>10.2} {:>9} {:>9}",
+                p.name,
+                opt(p.ms, 3),
+                p.bytes as f64 / 1e6,
+                opt(p.gb_per_s, 2),
+                opt(p.floor_ratio, 2)
             );
         }
     }
@@ -368,6 +457,40 @@ pub fn markdown(report: &BenchReport, command: &str) -> String {
         for r in report.rows.iter().filter(|r| !r.phases_ms.is_empty()) {
             let v: Vec<String> = r.phases_ms.iter().map(|(_, v)| format!("{v:.2}")).collect();
             md += &format!("| {}³ | {} |\n", r.cells, v.join(" | "));
+        }
+    }
+    if let Some(g) = report.rows.iter().find_map(|r| r.device_gb_per_s) {
+        md += &format!(
+            "\nAgainst the byte floor (docs/numerics.md §14), with the device's measured copy \
+             bandwidth {g:.1} GB/s (read + write); × floor is time over modelled bytes at that bandwidth:\n\n\
+             | cells | MB/step | floor, ms | ms/step | × floor |\n|---:|---:|---:|---:|---:|\n"
+        );
+        for r in report.rows.iter().filter(|r| r.floor_ratio.is_some()) {
+            md += &format!(
+                "| {}³ | {:.1} | {:.3} | {:.2} | {} |\n",
+                r.cells,
+                r.bytes_per_step as f64 / 1e6,
+                r.bytes_per_step as f64 / (g * 1e9) * 1e3,
+                r.median_ms_per_step,
+                opt(r.floor_ratio, 2)
+            );
+        }
+    }
+    if report.rows.iter().any(|r| !r.phase_bytes.is_empty()) {
+        md += "\nPer phase: device ms, modelled MB, effective GB/s, × floor:\n\n\
+               | cells | phase | ms | MB | GB/s | × floor |\n|---:|:---|---:|---:|---:|---:|\n";
+        for r in report.rows.iter().filter(|r| !r.phase_bytes.is_empty()) {
+            for p in phase_lines(r) {
+                md += &format!(
+                    "| {}³ | {} | {} | {:.2} | {} | {} |\n",
+                    r.cells,
+                    p.name,
+                    opt(p.ms, 3),
+                    p.bytes as f64 / 1e6,
+                    opt(p.gb_per_s, 1),
+                    opt(p.floor_ratio, 2)
+                );
+            }
         }
     }
     for (n, why) in &report.skipped {

@@ -575,6 +575,20 @@ impl FluidBackend for GpuFluid {
         3 * (4 * n3) + 3 * (3 * 4 * n3) + 2 * 3 * fft + 3 * 2 * spec
     }
 
+    fn phase_bytes(&self) -> Vec<(String, u64)> {
+        super::floor::phase_bytes(self.params.grid.n)
+    }
+
+    fn measure_bandwidth(&mut self) -> Option<f64> {
+        match super::floor::measure_copy_bandwidth(&self.ctx) {
+            Ok(b) => Some(b.gb_per_s),
+            Err(e) => {
+                eprintln!("bandwidth not measured: {e:#}");
+                None
+            }
+        }
+    }
+
     fn step(&mut self, rods: &[RodCoupling<'_>], out: &mut Vec<RodVelocity>) -> Result<()> {
         self.prepare(rods)?;
         let mut enc = self

@@ -3,6 +3,7 @@
 //! the CPU oracle. Fields are f32 on the device, in the CPU's layout.
 
 pub mod fft;
+pub mod floor;
 pub mod fluid;
 pub mod kernels;
 pub mod shaders;
