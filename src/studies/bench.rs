@@ -89,11 +89,14 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// Each timed step: wall ms and the device ms per phase.
+type StepLog = Rc<RefCell<Vec<(f64, Vec<(String, f64)>)>>>;
+
 /// Times every step after it is taken (a writer due every step), with the
 /// device time per phase when the backend profiles.
 struct StepTimer {
     last: Instant,
-    log: Rc<RefCell<Vec<(f64, Vec<(String, f64)>)>>>,
+    log: StepLog,
     profiled: bool,
 }
 
