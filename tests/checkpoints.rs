@@ -8,36 +8,11 @@ use ibrod::run::Session;
 use ibrod::scene::Scene;
 use std::path::Path;
 
+mod common;
+
 fn scene(cells: usize, twists: i32) -> Scene {
-    let text = format!(
-        r#"
-name = "checkpoint test"
-[domain]
-length = 10.0
-cells = {cells}
-[fluid]
-density = 1.0
-viscosity = 0.01
-[time]
-dt = 0.01
-end = 1.0
-[[rod]]
-shape = "twisted-ring"
-radius = 2.5
-points = 32
-twists = {twists}
-perturbation = 0.1
-bend_modulus = 0.3
-twist_modulus = 0.3
-shear_modulus = 54.0
-stretch_modulus = 54.0
-[output]
-diagnostics_every = 5
-rod_every = 0
-checkpoint_every = 5
-"#
-    );
-    Scene::from_toml(&text, "ck-test").unwrap()
+    let output = "diagnostics_every = 5\nrod_every = 0\ncheckpoint_every = 5";
+    common::small_ring_scene(cells, twists, output)
 }
 
 /// A run of `scene` in `dir` stopped at step 10 with checkpoints at 5 and 10.

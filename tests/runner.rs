@@ -15,37 +15,15 @@ use std::path::Path;
 use std::rc::Rc;
 use std::sync::atomic::AtomicBool;
 
+mod common;
+
 /// A p = 3 ring on a 16³ grid: a step costs a millisecond.
 fn scene(extra_output: &str) -> Scene {
-    let text = format!(
-        r#"
-name = "runner test"
-[domain]
-length = 10.0
-cells = 16
-[fluid]
-density = 1.0
-viscosity = 0.01
-[time]
-dt = 0.01
-end = 0.3
-[[rod]]
-shape = "twisted-ring"
-radius = 2.5
-points = 32
-twists = 3
-perturbation = 0.1
-bend_modulus = 0.3
-twist_modulus = 0.3
-shear_modulus = 54.0
-stretch_modulus = 54.0
-[output]
-diagnostics_every = 5
-rod_every = 10
-{extra_output}
-"#
-    );
-    Scene::from_toml(&text, "runner-test").unwrap()
+    common::small_ring_scene(
+        16,
+        3,
+        &format!("diagnostics_every = 5\nrod_every = 10\n{extra_output}"),
+    )
 }
 
 fn sim() -> Simulation {

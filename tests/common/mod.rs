@@ -202,3 +202,36 @@ pub fn skip_without_gpu() -> bool {
     );
     true
 }
+
+/// A small scene for tests of the run machinery: a p = `twists` ring of
+/// 32 points (a = a3 = 0.3) on an `cells`³ grid, Δt = 0.01 s, with
+/// `output` as the body of its `[output]` table.
+pub fn small_ring_scene(cells: usize, twists: i32, output: &str) -> ibrod::scene::Scene {
+    let text = format!(
+        r#"
+name = "small test ring"
+[domain]
+length = 10.0
+cells = {cells}
+[fluid]
+density = 1.0
+viscosity = 0.01
+[time]
+dt = 0.01
+end = 1.0
+[[rod]]
+shape = "twisted-ring"
+radius = 2.5
+points = 32
+twists = {twists}
+perturbation = 0.1
+bend_modulus = 0.3
+twist_modulus = 0.3
+shear_modulus = 54.0
+stretch_modulus = 54.0
+[output]
+{output}
+"#
+    );
+    ibrod::scene::Scene::from_toml(&text, "small-ring").expect("a valid test scene")
+}
