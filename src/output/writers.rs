@@ -42,6 +42,12 @@ pub fn for_scene(scene: &Scene, dir: &RunDir) -> Result<(Writers, Vec<String>)> 
     if out.frames_every > 0 {
         match Frames::new(dir.join("frames"), out.frame_size, out.frames_every, false) {
             Ok(frames) => w.push(Box::new(frames)),
+            Err(_) if crate::device::list_adapters().is_empty() => warnings.push(
+                "no frames are written: there is no GPU adapter to draw them (Mesa's software one is \
+                 enough: apt-get install mesa-vulkan-drivers libvulkan1); set output.frames_every = 0 \
+                 to run without frames and without this warning"
+                    .into(),
+            ),
             Err(e) => warnings.push(format!("no frames are written: {e:#}")),
         }
     }
