@@ -11,6 +11,8 @@ use ibrod::studies::sweep::{
 use std::f64::consts::TAU;
 use std::sync::atomic::AtomicBool;
 
+mod common;
+
 fn circle(n: usize, r: f64) -> Vec<DVec3> {
     (0..n)
         .map(|i| {
@@ -362,23 +364,36 @@ fn michell_boundary_at_32() {
     let lk = column(&above.name, "link");
     assert!((lk.last().unwrap() - 2.0).abs() < 1e-6, "{lk:?}");
 
-    // Summary files and the montage (2 rows × 1 column of tiles).
-    for f in ["summary.csv", "summary.md", "sweep.json", "montage.png"] {
+    // Summary files and the montage (2 rows × 1 column of tiles); the
+    // montage is drawn on a GPU adapter, so without one it is skipped.
+    for f in ["summary.csv", "summary.md", "sweep.json"] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
+    let montage = match common::no_gpu_reason() {
+        None => true,
+        Some(why) => {
+            assert!(!common::gpu_required(), "IBROD_REQUIRE_GPU=1 but {why}");
+            eprintln!(
+                "SKIPPED the montage check of michell_boundary_at_32: no GPU adapter ({why})"
+            );
+            false
+        }
+    };
     let csv = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     assert!(
         csv.contains(",circle,") && csv.contains(",buckled,"),
         "{csv}"
     );
-    let img = image::open(dir.join("montage.png")).unwrap();
-    let [tw, th] = ibrod::studies::sweep::TILE;
-    assert!(
-        img.width() > tw && img.height() > 2 * th,
-        "{:?}",
-        (img.width(), img.height())
-    );
+    if montage {
+        let img = image::open(dir.join("montage.png")).unwrap();
+        let [tw, th] = ibrod::studies::sweep::TILE;
+        assert!(
+            img.width() > tw && img.height() > 2 * th,
+            "{:?}",
+            (img.width(), img.height())
+        );
+    }
 
     // Run again: both cases are reused, not recomputed, with the same result.
     let again = ibrod::studies::sweep::run(
