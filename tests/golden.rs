@@ -89,19 +89,34 @@ fn quick_on_the_gpu_is_within_1e5_of_what_it_was() {
     );
     let want = golden("quick-gpu-200");
     let mut worst: f64 = 0.0;
+    let mut at = String::new();
     for f in recorded_files(&want) {
         let (a, b) = (columns(&out.join(&f)), columns(&want.join(&f)));
         assert_eq!(a.len(), b.len(), "{}", f.display());
-        for (ca, cb) in a.iter().zip(&b) {
+        let max_abs = |c: &[f64]| c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (col, (ca, cb)) in a.iter().zip(&b).enumerate() {
             assert_eq!(ca.len(), cb.len(), "{}", f.display());
             // Relative to the column's scale: triad components and speeds
-            // pass through zero, where a pointwise ratio means nothing.
-            let scale = cb.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+            // pass through zero, where a pointwise ratio means nothing. Tw,
+            // Wr and Lk (diagnostics columns 7-9) are in turns, relative to
+            // Lk = p: Wr is ~1e-8 before buckling, so its own scale would
+            // turn f32 rounding into a large ratio.
+            let topo = f == Path::new("diagnostics.csv") && (7..=9).contains(&col);
+            let scale = if topo { max_abs(&b[9]) } else { max_abs(cb) }.max(1e-300);
             for (x, y) in ca.iter().zip(cb) {
-                worst = worst.max((x - y).abs() / scale);
+                let d = (x - y).abs() / scale;
+                if d > worst {
+                    worst = d;
+                    at = format!("{} column {col}", f.display());
+                }
             }
         }
     }
-    // Measured: 0 on lavapipe (the adapter that recorded them).
-    assert!(worst <= 1e-5, "largest relative difference {worst:e}");
+    // Measured: 0 on lavapipe (the adapter that recorded them), 1.6e-6 on
+    // llvmpipe through OpenGL (a triad component of the last snapshot).
+    eprintln!("quick on the GPU: largest relative difference {worst:e} ({at})");
+    assert!(
+        worst <= 1e-5,
+        "largest relative difference {worst:e} in {at}"
+    );
 }
