@@ -1,5 +1,5 @@
 // The δ weights of one rod point, shared by spread.wgsl and
-// interpolate.wgsl (WGSL has no includes: src/gpu/shaders.rs appends this
+// interpolate.wgsl (WGSL has no includes: src/fluid/gpu/shaders.rs appends this
 // file to each, and tests/shaders.rs validates that same joined source). It
 // uses the including shader's `p` (fields support, h, h_over_c, inv_c) and
 // the generated constants WG and MAX_GROWN (delta::MAX_SUPPORT + 2).

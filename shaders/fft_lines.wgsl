@@ -8,7 +8,7 @@
 // are `stride` apart. Twiddles come from an f32 table tw[m] = e^{-2πi m/N}
 // built in f64 on the host; this kernel reads it with step tw_step = N/L.
 
-// Generated into this source from Rust (src/gpu/stockham.rs): `Params`
+// Generated into this source from Rust (src/fluid/gpu/stockham.rs): `Params`
 // and the constants WG (threads per workgroup) and HALF (complex values
 // per half of `sh`).
 

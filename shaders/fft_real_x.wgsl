@@ -12,7 +12,7 @@
 // so that the unnormalised inverse gives N z_j, i.e. N x. Twiddles come from
 // the f32 table tw[m] = e^{-2πi m/N} built in f64 on the host (tw_step = 2).
 
-// Generated into this source from Rust (src/gpu/stockham.rs): `Params`
+// Generated into this source from Rust (src/fluid/gpu/stockham.rs): `Params`
 // and the constants WG (threads per workgroup) and HALF (complex values
 // per half of `sh`).
 

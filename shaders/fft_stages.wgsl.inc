@@ -1,5 +1,5 @@
 // Stockham stages shared by fft_lines.wgsl and fft_real_x.wgsl (WGSL has
-// no includes: src/gpu/shaders.rs appends this file to each of them, and
+// no includes: src/fluid/gpu/shaders.rs appends this file to each of them, and
 // tests/shaders.rs validates that same joined source). It uses what the
 // including shader declares: `p` with fields len, batch and inverse, the
 // twiddle table `tw`, the workgroup array `sh` and the constants WG, HALF.

@@ -6,7 +6,7 @@
 // so no curl field is stored. Per-invocation partial sums are combined by a
 // fixed tree in workgroup memory: deterministic, no atomics.
 
-// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// Generated into this source from Rust (src/fluid/gpu/kernels.rs): `Params`
 // (CouplingParams), `Point` (GpuPoint), `RodHeader`, `Rod` (header, then
 // the points), and the constants WG and MAX_GROWN.
 

@@ -3,7 +3,7 @@
 // fixed tree, writing (Σ|u|², max|u|²) for its share; the host finishes the
 // few partials in f64. Deterministic: no atomics, fixed order.
 
-// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// Generated into this source from Rust (src/fluid/gpu/kernels.rs): `Params`
 // (ReduceParams) and WG.
 
 @group(0) @binding(0) var<uniform> p: Params;

@@ -5,7 +5,7 @@
 // the spread kernel; r overwrites them in place (as f32 bits) so the FFT
 // reads it from the same buffers and no separate r field is stored.
 
-// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// Generated into this source from Rust (src/fluid/gpu/kernels.rs): `Params`
 // (RhsParams), `RodHeader` (only its inv_scale, 1 / the fixed-point scale
 // of f_b, is read here) and WG.
 

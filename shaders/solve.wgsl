@@ -5,7 +5,7 @@
 // The 1/N³ of the unnormalised inverse FFT is folded into the factor.
 // g and λ per axis come from f64 tables on the host.
 
-// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// Generated into this source from Rust (src/fluid/gpu/kernels.rs): `Params`
 // (SolveParams) and WG.
 
 @group(0) @binding(0) var<uniform> p: Params;

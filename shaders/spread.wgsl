@@ -8,7 +8,7 @@
 // which commute exactly. The host picks `scale` from a rigorous bound on
 // any partial sum, so no sum can overflow.
 
-// Generated into this source from Rust (src/gpu/kernels.rs): `Params`
+// Generated into this source from Rust (src/fluid/gpu/kernels.rs): `Params`
 // (CouplingParams), `Point` (GpuPoint), `RodHeader`, `Rod` (header, then
 // the points), and the constants WG and MAX_GROWN.
 

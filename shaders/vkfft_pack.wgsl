@@ -1,6 +1,6 @@
 // Moves a real N³ field in and out of the complex-shaped layout that
 // vkfft-rs's 3D R2C/C2R programs use at their real boundary: one vec2 per
-// real sample, imaginary part zero (src/gpu/vkfft.rs).
+// real sample, imaginary part zero (src/fluid/gpu/vkfft.rs).
 //
 // `main` packs `real` into `cplx` (before the forward transform); `unpack`
 // takes the real parts of `cplx` into `real` (after the inverse). The count

@@ -1,4 +1,4 @@
-//! The vkfft-rs GPU FFT (src/gpu/vkfft.rs) against an f64 rustfft oracle on
+//! The vkfft-rs GPU FFT (src/fluid/gpu/vkfft.rs) against an f64 rustfft oracle on
 //! the project's layouts. Runs on whatever adapter wgpu finds — Mesa
 //! lavapipe in CI. On a machine with no adapter at all each test says
 //! SKIPPED on stderr and passes; with `IBROD_REQUIRE_GPU=1` (CI) it fails.

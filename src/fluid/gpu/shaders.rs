@@ -194,7 +194,7 @@ impl Shader {
     /// The WGSL the device compiles: generated declarations, the file, its parts.
     pub fn source(&self) -> String {
         let mut s = String::from(
-            "// Generated from Rust by src/gpu/shaders.rs (declarations shared with the host).\n",
+            "// Generated from Rust by src/fluid/gpu/shaders.rs (declarations shared with the host).\n",
         );
         for (name, value) in self.consts {
             s.push_str(&format!("const {name}: u32 = {value}u;\n"));
