@@ -133,6 +133,10 @@ enum Command {
         /// Compare the velocity fields at this simulated time (s); the paper uses 40.
         #[arg(long, default_value_t = 40.0)]
         end: f64,
+        /// Also compare at these earlier times (s), comma separated and increasing (e.g. 10,20,30): a one-time
+        /// difference means little when the rungs' rings are at different stages of their motion.
+        #[arg(long, value_delimiter = ',')]
+        at: Vec<f64>,
         /// Backends, comma separated: each runs the whole ladder (e.g. cpu,gpu).
         #[arg(long, value_enum, value_delimiter = ',', default_value = "auto")]
         backend: Vec<BackendKind>,
@@ -325,6 +329,7 @@ fn main() -> ExitCode {
         Command::Converge {
             rungs,
             end,
+            at,
             backend,
             gpu,
             delta_width,
@@ -333,7 +338,7 @@ fn main() -> ExitCode {
             out,
         } => ibrod::studies::converge::run(
             &rungs,
-            end,
+            ibrod::studies::converge::Times { end, at: &at },
             &backend,
             &gpu.options(),
             ibrod::studies::converge::Delta {

@@ -254,3 +254,57 @@ fn cost_plot_rejects_points_a_log_axis_cannot_show() {
     assert!(e.contains("positive"), "{e}");
     assert!(!tmp.path().join("x.png").exists());
 }
+
+/// `--at`: the earlier comparisons of one ladder are those of ladders ending
+/// there, bit for bit (stopping to look does not change a run), the end is
+/// unchanged, every rung is sampled each second and at each comparison
+/// time, and times that are not inside (0, end) and increasing are refused.
+#[test]
+fn earlier_comparison_times_match_ladders_that_end_there() {
+    use ibrod::studies::converge::{Times, run_ladder_at};
+    let ladder = |end: f64, at: &[f64]| {
+        run_ladder_at(
+            &[16, 32, 64],
+            Times { end, at },
+            &[BackendKind::Cpu],
+            &GpuOptions::default(),
+            Delta::width(REDUCED_DELTA_WIDTH),
+            false,
+        )
+    };
+    let r = ladder(1.2, &[0.5]).unwrap();
+    let early = ladder(0.5, &[]).unwrap();
+    let plain = ladder(1.2, &[]).unwrap();
+    assert_eq!(r.earlier.len(), 1);
+    let c = &r.earlier[0];
+    assert_eq!(c.time, 0.5);
+    let ends = |x: &ibrod::studies::converge::Report| -> Vec<Option<[f64; 3]>> {
+        x.rows.iter().map(|row| row.l2_to_next).collect()
+    };
+    assert_eq!(c.l2_to_next, ends(&early));
+    assert_eq!(c.ratios[0].ratio, early.ratios[0].ratio);
+    assert_eq!(ends(&r), ends(&plain));
+    for (k, row) in r.rows.iter().enumerate() {
+        assert_eq!(c.norms[k], early.rows[k].norm);
+        let times: Vec<f64> = row.motion.iter().map(|m| m.time).collect();
+        assert_eq!(times.len(), 3, "{times:?}");
+        for (t, want) in times.iter().zip([0.5, 1.0, 1.2]) {
+            assert!((t - want).abs() < 1e-9, "{times:?}");
+        }
+        let at_half = row.motion_at(0.5).expect("a sample at 0.5 s");
+        let last = early.rows[k].motion.last().expect("the early ladder's end");
+        assert_eq!(at_half, *last);
+        assert!(at_half.kinetic_energy > 0.0);
+    }
+    let text = ibrod::studies::converge::report_text(&r);
+    assert!(text.contains("at earlier times"), "{text}");
+    for (at, says) in [
+        (vec![0.0], "between 0 and --end"),
+        (vec![1.5], "between 0 and --end"),
+        (vec![0.8, 0.4], "must increase"),
+        (vec![0.5, 0.505], "whole number of steps of the 16³ rung"),
+    ] {
+        let e = format!("{:#}", ladder(1.2, &at).unwrap_err());
+        assert!(e.contains(says), "{at:?}: {e}");
+    }
+}

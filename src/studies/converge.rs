@@ -136,6 +136,43 @@ pub struct RungRow {
     pub sim_s_per_wall_s: f64,
     /// ‖u_N − u_2N‖ per component on the common nodes (None on the finest rung).
     pub l2_to_next: Option<[f64; 3]>,
+    /// ‖u_N‖ per component at the end: the size a difference is read against.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub norm: Option<[f64; 3]>,
+    /// How far the rung's ring has moved, every second and at each
+    /// comparison time: a difference between rungs means little when one
+    /// ring has left the circle and the other has not.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<Motion>,
+}
+
+/// A rung's state at one time: the fluid's kinetic energy and the ring's
+/// writhe (0 on the circle).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Motion {
+    pub time: f64,
+    pub kinetic_energy: f64,
+    pub writhe: f64,
+}
+
+impl RungRow {
+    /// The motion sample at time `t`, if one was taken there.
+    pub fn motion_at(&self, t: f64) -> Option<Motion> {
+        self.motion
+            .iter()
+            .copied()
+            .find(|m| (m.time - t).abs() <= 1e-9 * t.abs().max(1.0))
+    }
+}
+
+/// The ladder's differences at one comparison time before the end, in the
+/// layout of the end's: `l2_to_next[i]` and `norms[i]` belong to `rows[i]`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Comparison {
+    pub time: f64,
+    pub l2_to_next: Vec<Option<[f64; 3]>>,
+    pub norms: Vec<Option<[f64; 3]>>,
+    pub ratios: Vec<RatioRow>,
 }
 
 impl RungRow {
@@ -186,7 +223,13 @@ pub struct Report {
     pub precision: Option<PrecisionRow>,
     /// Why there is no precision row, when there is none.
     pub precision_note: Option<String>,
+    /// The same comparison at earlier times (`--at`), earliest first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub earlier: Vec<Comparison>,
 }
+
+/// Seconds of simulated time between a rung's motion samples.
+pub const MOTION_EVERY_S: f64 = 1.0;
 
 /// Run one rung to the scene's end; its row (no L² yet) and final velocity.
 pub fn run_rung(
@@ -194,27 +237,87 @@ pub fn run_rung(
     kind: BackendKind,
     gpu: &GpuOptions,
 ) -> Result<(RungRow, VectorField)> {
+    let (row, mut u) = run_rung_at(scene, kind, gpu, &[])?;
+    let last = u.pop().expect("run_rung_at returns the final field");
+    Ok((row, last))
+}
+
+/// Run one rung to the scene's end, keeping the velocity at each time of
+/// `at` (increasing, inside (0, end)) and at the end, in that order. The
+/// stops do not change the run: stepping to t₁ and then on to the end is the
+/// same sequence of steps as going straight to the end.
+pub fn run_rung_at(
+    scene: &Scene,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+    at: &[f64],
+) -> Result<(RungRow, Vec<VectorField>)> {
     let n = scene.domain.cells;
     let end = scene.time.end;
+    let dt = scene.time.dt;
     let mut session = Session::detached(scene, kind, gpu, Schedule::NEVER)
         .with_context(|| format!("convergence rung {n}³"))?;
     let name = session.sim.backend.describe();
     let precision = session.sim.backend.precision();
-    let steps = steps_for(end, scene.time.dt);
+    let steps = steps_for(end, dt);
+    // A comparison is between the rungs at one time, so each time must be a
+    // whole number of every rung's steps.
+    if let Some(t) = at.iter().find(|&&t| {
+        let k = t / dt;
+        (k - k.round()).abs() > 1e-6 * k.max(1.0)
+    }) {
+        bail!(
+            "--at {t}: not a whole number of steps of the {n}³ rung (Δt = {dt} s); \
+             use times that are multiples of the coarsest rung's Δt"
+        );
+    }
+    let keep: Vec<u64> = at.iter().map(|&t| steps_for(t, dt)).collect();
+    if keep.windows(2).any(|w| w[1] <= w[0])
+        || keep.first() == Some(&0)
+        || keep.last().is_some_and(|&s| s >= steps)
+    {
+        bail!(
+            "comparison times {at:?} s do not fall on distinct steps between 0 and the end of the {n}³ rung \
+             (Δt = {dt} s): space them at least Δt apart"
+        );
+    }
+    let mut stops: Vec<u64> = (1..)
+        .map(|k| steps_for(k as f64 * MOTION_EVERY_S, dt))
+        .take_while(|&s| s < steps)
+        .chain(keep.iter().copied())
+        .chain([steps])
+        .collect();
+    stops.sort_unstable();
+    stops.dedup();
+    let length = scene.domain.length;
+    let zero = VectorField::zeros(&scene.grid());
+    let mut fields = Vec::new();
+    let mut motion = Vec::new();
     let t0 = Instant::now();
-    session
-        .run_quietly(steps)
-        .into_result()
-        .with_context(|| format!("convergence rung {n}³ on {name}"))?;
+    for stop in stops {
+        session
+            .run_quietly(stop)
+            .into_result()
+            .with_context(|| format!("convergence rung {n}³ on {name}"))?;
+        let d = session.sim.diagnostics();
+        motion.push(Motion {
+            time: d.time,
+            kinetic_energy: d.kinetic_energy,
+            writhe: d.rods.iter().map(|r| r.writhe).sum(),
+        });
+        if keep.contains(&stop) || stop == steps {
+            fields.push(session.sim.backend.download_velocity()?);
+        }
+    }
     let wall = t0.elapsed().as_secs_f64();
     let sim = &session.sim;
-    let u = sim.backend.download_velocity()?;
+    let u = fields.last().expect("the end is always a stop");
     let h = scene.grid().h();
     let c = scene.rod[0].delta_width.unwrap_or(h);
     let row = RungRow {
         cells: n,
         points: scene.rod[0].points,
-        dt: scene.time.dt,
+        dt,
         delta_width: c,
         delta_over_h: c / h,
         kernel: scene.domain.delta_kernel,
@@ -226,8 +329,10 @@ pub fn run_rung(
         ms_per_step: wall * 1e3 / steps.max(1) as f64,
         sim_s_per_wall_s: sim.time() / wall,
         l2_to_next: None,
+        norm: Some(l2_common(u, n, &zero, n, length)?),
+        motion,
     };
-    Ok((row, u))
+    Ok((row, fields))
 }
 
 /// Run each rung to `end` seconds on each backend of `kinds` and compare
@@ -243,6 +348,30 @@ pub fn run_ladder(
     delta: Delta,
     precision: bool,
 ) -> Result<Report> {
+    run_ladder_at(rungs, Times { end, at: &[] }, kinds, gpu, delta, precision)
+}
+
+/// When a ladder compares its rungs: at `end`, and at each earlier time of
+/// `at` (increasing, inside (0, end)).
+#[derive(Clone, Copy, Debug)]
+pub struct Times<'a> {
+    pub end: f64,
+    pub at: &'a [f64],
+}
+
+/// [`run_ladder`], comparing the rungs also at each earlier time of `at`
+/// (increasing, inside (0, end)): the paper compares at one time, t = 40 s,
+/// and what a difference at one time measures depends on where each rung's
+/// ring is in its motion then.
+pub fn run_ladder_at(
+    rungs: &[usize],
+    times: Times,
+    kinds: &[BackendKind],
+    gpu: &GpuOptions,
+    delta: Delta,
+    precision: bool,
+) -> Result<Report> {
+    let Times { end, at } = times;
     let Delta {
         width: delta_width,
         coarse_kernel,
@@ -271,6 +400,7 @@ pub fn run_ladder(
     if !(end.is_finite() && end > 0.0) {
         bail!("--end {end}: must be a finite time > 0 s");
     }
+    check_times(at, end)?;
     let scenes: Vec<Scene> = rungs
         .iter()
         .map(|&n| {
@@ -304,30 +434,62 @@ pub fn run_ladder(
     }
     let mut rows: Vec<RungRow> = Vec::new();
     let mut ratios = Vec::new();
+    let mut earlier: Vec<Comparison> = at
+        .iter()
+        .map(|&time| Comparison {
+            time,
+            l2_to_next: Vec::new(),
+            norms: Vec::new(),
+            ratios: Vec::new(),
+        })
+        .collect();
     // The coarsest rung's field of each backend, for the precision row.
     let mut coarsest: Vec<(Precision, usize, VectorField)> = Vec::new();
     for &kind in kinds {
         let first = rows.len();
-        let mut prev: Option<VectorField> = None;
+        let mut prev: Option<Vec<VectorField>> = None;
         for scene in &scenes {
-            let (row, u) = run_rung(scene, kind, gpu)?;
+            let (row, fields) = run_rung_at(scene, kind, gpu, at)?;
+            let (u, before) = fields.split_last().expect("the end's field");
+            for (c, f) in earlier.iter_mut().zip(before) {
+                let zero = VectorField::zeros(&scene.grid());
+                c.norms
+                    .push(Some(l2_common(f, row.cells, &zero, row.cells, length)?));
+                c.l2_to_next.push(None);
+            }
             if let Some(p) = prev.take() {
                 let k = rows.len() - 1;
-                rows[k].l2_to_next = Some(l2_common(&p, rows[k].cells, &u, row.cells, length)?);
+                let (pu, pbefore) = p.split_last().expect("the end's field");
+                rows[k].l2_to_next = Some(l2_common(pu, rows[k].cells, u, row.cells, length)?);
+                for ((c, pf), f) in earlier.iter_mut().zip(pbefore).zip(before) {
+                    c.l2_to_next[k] = Some(l2_common(pf, rows[k].cells, f, row.cells, length)?);
+                }
             }
             if rows.len() == first {
                 coarsest.push((row.precision, first, u.clone()));
             }
             rows.push(row);
-            prev = Some(u);
+            prev = Some(fields);
         }
         for i in first..rows.len().saturating_sub(2) {
-            let (a, b) = (rows[i].l2_to_next.unwrap(), rows[i + 1].l2_to_next.unwrap());
-            ratios.push(RatioRow {
-                backend: rows[i].backend.clone(),
-                m: rows[i].cells,
-                ratio: [a[0] / b[0], a[1] / b[1], a[2] / b[2]],
-            });
+            let backend = &rows[i].backend;
+            let m = rows[i].cells;
+            if let Some(q) = ratio(rows[i].l2_to_next, rows[i + 1].l2_to_next) {
+                ratios.push(RatioRow {
+                    backend: backend.clone(),
+                    m,
+                    ratio: q,
+                });
+            }
+            for c in &mut earlier {
+                if let Some(q) = ratio(c.l2_to_next[i], c.l2_to_next[i + 1]) {
+                    c.ratios.push(RatioRow {
+                        backend: backend.clone(),
+                        m,
+                        ratio: q,
+                    });
+                }
+            }
         }
     }
     let (mut precision_row, mut precision_note) = (None, None);
@@ -344,6 +506,10 @@ pub fn run_ladder(
                 Ok((row, u)) => {
                     coarsest.push((row.precision, rows.len(), u));
                     rows.push(row);
+                    for c in &mut earlier {
+                        c.l2_to_next.push(None);
+                        c.norms.push(None);
+                    }
                 }
                 Err(e) => precision_note = Some(format!("no f32-vs-f64 row: {e:#}")),
             }
@@ -378,7 +544,30 @@ pub fn run_ladder(
         ratios,
         precision: precision_row,
         precision_note,
+        earlier,
     })
+}
+
+fn ratio(a: Option<[f64; 3]>, b: Option<[f64; 3]>) -> Option<[f64; 3]> {
+    let (a, b) = (a?, b?);
+    Some([a[0] / b[0], a[1] / b[1], a[2] / b[2]])
+}
+
+/// Earlier comparison times must lie inside (0, end), increase, and fall on
+/// distinct steps of every rung (the coarsest Δt decides): each names one
+/// field per rung.
+fn check_times(at: &[f64], end: f64) -> Result<()> {
+    for &t in at {
+        if !(t.is_finite() && t > 0.0 && t < end) {
+            bail!("--at {t}: each comparison time must lie between 0 and --end {end} s");
+        }
+    }
+    for w in at.windows(2) {
+        if w[1] <= w[0] {
+            bail!("--at {},{}: comparison times must increase", w[0], w[1]);
+        }
+    }
+    Ok(())
 }
 
 /// Print the per-rung table, the ratio table (the paper's Table 4) and the
@@ -452,6 +641,50 @@ pub fn report_text(r: &Report) -> String {
                 "{:>5} {:>9.4} {:>9.4} {:>9.4}  {}",
                 q.m, q.ratio[0], q.ratio[1], q.ratio[2], q.backend
             );
+        }
+    }
+    if !r.earlier.is_empty() {
+        let _ = writeln!(
+            o,
+            "at earlier times: ratios, and each rung's kinetic energy and writhe then (the ring's motion):"
+        );
+        let _ = writeln!(
+            o,
+            "{:>7} {:>5} {:>9} {:>9} {:>9}  {:>33}  {:>24}  backend",
+            "t s", "m", "u", "v", "w", "kinetic energy m / 2m / 4m", "writhe m / 2m / 4m"
+        );
+        for c in &r.earlier {
+            for q in &c.ratios {
+                let triple: Vec<&RungRow> = r
+                    .rows
+                    .iter()
+                    .filter(|row| row.backend == q.backend)
+                    .skip_while(|row| row.cells != q.m)
+                    .take(3)
+                    .collect();
+                let col = |f: fn(&Motion) -> f64, prec: usize| {
+                    triple
+                        .iter()
+                        .map(|row| {
+                            row.motion_at(c.time)
+                                .map_or("-".into(), |m| format!("{:.prec$e}", f(&m)))
+                        })
+                        .collect::<Vec<_>>()
+                        .join(" / ")
+                };
+                let _ = writeln!(
+                    o,
+                    "{:>7} {:>5} {:>9.4} {:>9.4} {:>9.4}  {:>33}  {:>24}  {}",
+                    c.time,
+                    q.m,
+                    q.ratio[0],
+                    q.ratio[1],
+                    q.ratio[2],
+                    col(|m| m.kinetic_energy, 2),
+                    col(|m| m.writhe, 1),
+                    q.backend
+                );
+            }
         }
     }
     if let Some(p) = &r.precision {
@@ -533,7 +766,7 @@ fn short_backend(name: &str) -> String {
 /// converge.png into `out`.
 pub fn run(
     rungs: &[usize],
-    end: f64,
+    times: Times,
     kinds: &[BackendKind],
     gpu: &GpuOptions,
     delta: Delta,
@@ -552,7 +785,7 @@ pub fn run(
             );
         }
     }
-    let report = run_ladder(rungs, end, kinds, gpu, delta, precision)?;
+    let report = run_ladder_at(rungs, times, kinds, gpu, delta, precision)?;
     print_report(&report);
     std::fs::write(&json, serde_json::to_string_pretty(&report)? + "\n")
         .with_context(|| format!("cannot write {}", json.display()))?;

@@ -890,7 +890,7 @@ fn convergence(cx: &mut Ctx, md: &mut String) -> Result<()> {
         println!("validate: convergence ladder {rungs:?} to t = {end} s");
         let r = converge::run(
             rungs,
-            *end,
+            converge::Times { end: *end, at: &[] },
             &kinds,
             cx.gpu,
             converge::Delta {
