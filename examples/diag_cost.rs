@@ -50,6 +50,7 @@ fn main() {
             points: l,
             twists: 5,
             perturbation: 0.1,
+            perturbation_phase: 0.0,
             center: glam::DVec3::splat(5.0),
         };
         let rod = ring.build(Material::isotropic(0.3, 0.2, 54.0, 54.0));

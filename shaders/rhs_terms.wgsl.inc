@@ -2,7 +2,8 @@
 // fft_rhs_x.wgsl (WGSL has no includes: src/fluid/gpu/shaders.rs appends
 // this file to both), so the two compute r with the same operations in the
 // same order. It uses what the including shader declares: `p` with fields
-// n, inv_h, rho_over_dt and rho, the rod header `rod` (its inv_scale, 1 /
+// n, advection (0 upwind, 1 central, 2 off: Advection::gpu_code), inv_h,
+// rho_over_dt and rho, the rod header `rod` (its inv_scale, 1 /
 // the fixed-point scale of f_b), and the grid accessors u0_ld..u2_ld and
 // f0_ld..f2_ld.
 
@@ -22,7 +23,13 @@ fn upwind(ua: f32, c: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>, inv_h: f32) -> ve
     return vec3<f32>(0.0);
 }
 
-// r = (ρ/Δt) uⁿ - ρ Σ_α u_α G±_α uⁿ + f_b at node idx, all three components.
+// u_α G⁰_α u along one axis: the central difference.
+fn central(ua: f32, lo: vec3<f32>, hi: vec3<f32>, inv_h: f32) -> vec3<f32> {
+    return ua * (hi - lo) * (0.5 * inv_h);
+}
+
+// r = (ρ/Δt) uⁿ - ρ Σ_α u_α G_α uⁿ + f_b at node idx, all three components,
+// G the upwind G± or the central G⁰ (p.advection; none when off).
 fn rhs_at(idx: u32) -> vec3<f32> {
     let n = p.n;
     let i = idx % n;
@@ -37,9 +44,16 @@ fn rhs_at(idx: u32) -> vec3<f32> {
     let zm = i + n * j + n * n * ((k + n - 1u) % n);
     let zp = i + n * j + n * n * ((k + 1u) % n);
     let c = vel(idx);
-    var adv = upwind(c.x, c, vel(xm), vel(xp), p.inv_h);
-    adv += upwind(c.y, c, vel(ym), vel(yp), p.inv_h);
-    adv += upwind(c.z, c, vel(zm), vel(zp), p.inv_h);
+    var adv = vec3<f32>(0.0);
+    if p.advection == 0u {
+        adv = upwind(c.x, c, vel(xm), vel(xp), p.inv_h);
+        adv += upwind(c.y, c, vel(ym), vel(yp), p.inv_h);
+        adv += upwind(c.z, c, vel(zm), vel(zp), p.inv_h);
+    } else if p.advection == 1u {
+        adv = central(c.x, vel(xm), vel(xp), p.inv_h);
+        adv += central(c.y, vel(ym), vel(yp), p.inv_h);
+        adv += central(c.z, vel(zm), vel(zp), p.inv_h);
+    }
     let fb = vec3<f32>(f32(f0_ld(idx)), f32(f1_ld(idx)), f32(f2_ld(idx))) * rod.inv_scale;
     return p.rho_over_dt * c - p.rho * adv + fb;
 }

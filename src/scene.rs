@@ -6,9 +6,9 @@
 //! reported at once so a user fixes a file in one pass. What is echoed back
 //! is capped and escaped, numbers are printed short.
 
-use crate::fluid::Grid;
 use crate::fluid::Precision;
 use crate::fluid::delta::KernelShape;
+use crate::fluid::{Advection, Grid};
 use crate::rod::drive::{Clamp, Drive};
 use crate::rod::{Helix, Material, Rod, Straight, TwistedRing, frame_along};
 use glam::DVec3;
@@ -56,6 +56,9 @@ pub struct Fluid {
     pub density: f64,
     /// μ, g/(cm·s).
     pub viscosity: f64,
+    /// The form of ρ (u·∇) u in (57): the paper's upwind unless a scene says.
+    #[serde(default, skip_serializing_if = "Advection::is_upwind")]
+    pub advection: Advection,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -120,6 +123,9 @@ pub struct RodSpec {
     /// ε of (21)-(22) (twisted ring).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub perturbation: Option<f64>,
+    /// θ₀ of ε sin(s/r0 − θ₀), rad (twisted ring; 0, the paper's, when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perturbation_phase: Option<f64>,
     /// a = a1 = a2, dyne·cm².
     pub bend_modulus: f64,
     /// a3, dyne·cm².
@@ -666,6 +672,7 @@ impl Scene {
                 points: r.points,
                 twists: r.twists.unwrap_or(0.0) as i32,
                 perturbation: r.perturbation.unwrap_or(0.0),
+                perturbation_phase: r.perturbation_phase.unwrap_or(0.0),
                 center,
             }
             .build(m),

@@ -17,6 +17,7 @@ fn gpu(n: usize) -> GpuFluid {
         density: 1.0,
         viscosity: 0.01,
         dt: 0.01,
+        advection: Default::default(),
     };
     GpuFluid::new(ctx, params, FftKind::Stockham).expect("GPU backend")
 }

@@ -11,7 +11,7 @@ use glam::DVec3;
 use ibrod::fluid::cpu::coupling::{interpolate, spread};
 use ibrod::fluid::cpu::spectral::{Fft3, SpectralSolver, advection, build_rhs, symbols};
 use ibrod::fluid::delta::{DeltaKernel, phi};
-use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
+use ibrod::fluid::{Advection, CpuFluid, FluidParams, Grid, VectorField};
 use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
@@ -25,6 +25,7 @@ fn params(n: usize, length: f64) -> FluidParams {
         density: 1.0,
         viscosity: 0.1,
         dt: 0.01,
+        advection: Default::default(),
     }
 }
 
@@ -473,17 +474,28 @@ fn fft3_layout_and_round_trip() {
     }
 }
 
-/// A naive upwind advection at every node, for checking the fused pass.
+/// A naive advection at every node in each form, for checking the fused pass.
 #[test]
-fn advection_matches_naive_upwind() {
+fn advection_matches_naive_upwind_central_and_off() {
     let mut rng = Rng(7);
     let grid = Grid::new(6, 0.9);
-    let n = grid.n;
-    let h = grid.h();
     let mut u = rng.field(&grid);
     u.c[1][5] = 0.0; // a zero velocity component takes neither branch's weight
-    let mut a = VectorField::zeros(&grid);
-    advection(&grid, &u, &mut a);
+    let up = advection_error(&grid, &u, Advection::Upwind);
+    let central = advection_error(&grid, &u, Advection::Central);
+    let off = advection_error(&grid, &u, Advection::Off);
+    eprintln!("measured advection: upwind {up:e}, central {central:e}, off {off:e}");
+    // measured 3.6e-15, 3.6e-15, 0 (values O(10); evaluation order differs)
+    assert!(up < 1e-13 && central < 1e-13 && off == 0.0);
+}
+
+/// The largest difference between `advection` in `form` and a naive
+/// evaluation of it.
+fn advection_error(grid: &Grid, u: &VectorField, form: Advection) -> f64 {
+    let n = grid.n;
+    let h = grid.h();
+    let mut a = VectorField::zeros(grid);
+    advection(grid, u, &mut a, form);
     let mut worst: f64 = 0.0;
     for k in 0..n {
         for j in 0..n {
@@ -498,12 +510,16 @@ fn advection_matches_naive_upwind() {
                         m[alpha] += n - 1;
                         let f = &u.c[c];
                         let v = u.c[alpha][x];
-                        let g = if v < 0.0 {
-                            (f[grid.index(p[0], p[1], p[2])] - f[x]) / h
-                        } else if v > 0.0 {
-                            (f[x] - f[grid.index(m[0], m[1], m[2])]) / h
-                        } else {
-                            0.0
+                        let (fp, fm) = (
+                            f[grid.index(p[0], p[1], p[2])],
+                            f[grid.index(m[0], m[1], m[2])],
+                        );
+                        let g = match form {
+                            Advection::Off => 0.0,
+                            Advection::Central => (fp - fm) / (2.0 * h),
+                            Advection::Upwind if v < 0.0 => (fp - f[x]) / h,
+                            Advection::Upwind if v > 0.0 => (f[x] - fm) / h,
+                            Advection::Upwind => 0.0,
                         };
                         want += v * g;
                     }
@@ -512,8 +528,7 @@ fn advection_matches_naive_upwind() {
             }
         }
     }
-    eprintln!("measured advection: {worst:e}");
-    assert!(worst < 1e-13); // measured 3.6e-15 (values O(10); evaluation order differs)
+    worst
 }
 
 #[test]
@@ -532,8 +547,10 @@ fn taylor_green_decays_by_the_discrete_factor() {
             }
             u
         };
-        let mut fluid = CpuFluid::new(p);
-        fluid.advection = false;
+        let mut fluid = CpuFluid::new(FluidParams {
+            advection: Advection::Off,
+            ..p
+        });
         let u0 = tg(amp);
         fluid.set_velocity(u0.clone()).unwrap();
         let mut out = Vec::new();
@@ -686,6 +703,7 @@ fn step_moves_points_the_right_way_and_is_deterministic() {
         density: 1.0,
         viscosity: 0.05,
         dt: 0.005,
+        advection: Default::default(),
     };
     let l = 24;
     let ds = 2.0 * PI * 0.2 / l as f64;
@@ -803,7 +821,7 @@ fn timing_step_vs_six_ffts() {
         let mut fb = rng.field(&p.grid);
         let t0 = Instant::now();
         for _ in 0..reps {
-            build_rhs(&p, fluid.velocity(), &mut fb, true);
+            build_rhs(&p, fluid.velocity(), &mut fb);
         }
         let rhs = t0.elapsed().as_secs_f64() / reps as f64;
         let t0 = Instant::now();

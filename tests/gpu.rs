@@ -7,7 +7,7 @@ use glam::DVec3;
 use ibrod::device::GpuContext;
 use ibrod::fluid::cpu::{coupling, spectral};
 use ibrod::fluid::gpu::fluid::{FftKind, GpuFluid};
-use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
+use ibrod::fluid::{Advection, CpuFluid, FluidParams, Grid, VectorField};
 use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 
 mod common;
@@ -25,6 +25,7 @@ fn params(n: usize) -> FluidParams {
         density: 1.0,
         viscosity: 0.01,
         dt: 0.01,
+        advection: Default::default(),
     }
 }
 
@@ -225,19 +226,76 @@ fn rhs_matches_cpu() {
     for n in [16, 32] {
         let grid = Grid::new(n, 10.0);
         let prm = params(n);
-        let mut g = gpu(n);
-        let mut rng = Rng(200 + n as u64);
-        let u = field(&mut rng, &grid, 0.5);
-        let fb = field(&mut rng, &grid, 2.0);
-        g.set_velocity(&u).unwrap();
-        let scale = 1e8f32;
-        let got = g.rhs_only(&fb, scale).unwrap();
-        let mut want = fb.clone();
-        spectral::build_rhs(&prm, &u, &mut want, true);
-        let rel = max_diff(&got, &want) / max_abs(&want);
-        println!("rhs {n}³: max rel error {rel:.2e}");
-        // Measured 1.3e-7 (f32 round-off on values of ~50).
-        assert!(rel < 1.5e-6, "rhs {n}³: {rel:.2e}");
+        for advection in [Advection::Upwind, Advection::Central, Advection::Off] {
+            let prm = FluidParams { advection, ..prm };
+            let mut g = GpuFluid::new(context(), prm, FftKind::Stockham).expect("GPU backend");
+            let mut rng = Rng(200 + n as u64);
+            let u = field(&mut rng, &grid, 0.5);
+            let fb = field(&mut rng, &grid, 2.0);
+            g.set_velocity(&u).unwrap();
+            let scale = 1e8f32;
+            let got = g.rhs_only(&fb, scale).unwrap();
+            let mut want = fb.clone();
+            spectral::build_rhs(&prm, &u, &mut want);
+            let rel = max_diff(&got, &want) / max_abs(&want);
+            println!("rhs {n}³ {}: max rel error {rel:.2e}", advection.name());
+            // Measured 1.3e-7 (f32 round-off on values of ~50).
+            assert!(rel < 1.5e-6, "rhs {n}³ {}: {rel:.2e}", advection.name());
+        }
+    }
+}
+
+/// Whole steps (the fused rhs-in-x pass where the adapter runs it) in each
+/// advection form against the CPU, from a strong random flow where the forms
+/// differ by far more than f32 round-off.
+#[test]
+fn steps_match_cpu_in_each_advection_form() {
+    if skip_without_gpu() {
+        return;
+    }
+    let n = 16;
+    let grid = Grid::new(n, 10.0);
+    let u0 = field(&mut Rng(250), &grid, 20.0);
+    let mut finals = Vec::new();
+    for advection in [Advection::Upwind, Advection::Central, Advection::Off] {
+        let prm = FluidParams {
+            advection,
+            ..params(n)
+        };
+        let mut cpu = CpuFluid::new(prm);
+        let mut g = GpuFluid::new(context(), prm, FftKind::Stockham).expect("GPU backend");
+        cpu.set_velocity(u0.clone()).unwrap();
+        g.set_velocity(&u0).unwrap();
+        // The GPU backend wants a rod: one unloaded point.
+        let (x, zero) = ([DVec3::splat(1.0)], [DVec3::ZERO]);
+        let rod = RodCoupling {
+            positions: &x,
+            force: &zero,
+            torque: &zero,
+            ds: 0.1,
+            delta_width: grid.h(),
+            kernel: Default::default(),
+        };
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for _ in 0..2 {
+            cpu.step(&[rod], &mut a).unwrap();
+            g.step(&[rod], &mut b).unwrap();
+        }
+        let want = cpu.velocity().clone();
+        let rel = max_diff(&g.velocity().unwrap(), &want) / max_abs(&want);
+        println!(
+            "2 steps at {n}³, {}: u max rel error {rel:.2e}",
+            advection.name()
+        );
+        // Measured 3.7e-7 (upwind), 4.2e-7 (central), 4.3e-7 (off).
+        assert!(rel < 1e-5, "{}: {rel:.2e}", advection.name());
+        finals.push(want);
+    }
+    // The forms must really differ, or the test could not tell them apart.
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        let d = max_diff(&finals[i], &finals[j]) / max_abs(&finals[i]);
+        println!("forms {i} and {j} differ by {d:.2e}");
+        assert!(d > 1e-3, "forms {i} and {j}: {d:.2e}");
     }
 }
 

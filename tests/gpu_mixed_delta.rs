@@ -24,6 +24,7 @@ fn params() -> FluidParams {
         density: 1.0,
         viscosity: 0.01,
         dt: 0.01,
+        advection: Default::default(),
     }
 }
 

@@ -183,6 +183,7 @@ fn twisted_ring_of_the_crate_renders_at_its_equilibrium_radius() {
         points: 100,
         twists: 3,
         perturbation: 0.0,
+        perturbation_phase: 0.0,
         center: DVec3::splat(0.5 * L),
     }
     .build(ibrod::rod::Material::isotropic(0.3, 0.2, 54.0, 54.0));

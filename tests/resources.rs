@@ -48,6 +48,7 @@ fn params(n: usize) -> FluidParams {
         density: 1.0,
         viscosity: 0.01,
         dt: 0.01,
+        advection: Default::default(),
     }
 }
 

@@ -24,6 +24,7 @@ fn ring(l: usize, p: i32, eps: f64) -> TwistedRing {
         points: l,
         twists: p,
         perturbation: eps,
+        perturbation_phase: 0.0,
         center: DVec3::new(1.0, -2.0, 0.5),
     }
 }
@@ -1003,4 +1004,48 @@ fn topology_does_not_depend_on_the_thread_count() {
     for threads in [2, 3, 8] {
         assert_eq!(run(threads), one, "{threads} threads");
     }
+}
+
+/// `perturbation_phase` moves where ε sin(s/r0 − θ₀) peaks. Turned by a
+/// whole number of segments, the ring is the paper's ring renumbered (with
+/// D¹ turned uniformly about D³, which a rod with a1 = a2 cannot feel), so
+/// its elastic energy is the same (measured equal to 1e-15 relative, and
+/// to 1e-15 for half a segment too: the energy of a smooth mode sampled at
+/// 100 points is that accurate). The triads themselves move.
+#[test]
+fn perturbation_phase_turns_the_perturbation_along_the_ring() {
+    let m = Material::isotropic(0.3, 0.3, 54.0, 54.0);
+    let l = 100;
+    let base = TwistedRing {
+        perturbation: 0.4,
+        ..ring(l, 2, 0.0)
+    };
+    let seg = 2.0 * std::f64::consts::PI / l as f64;
+    let energy = |phase: f64| {
+        TwistedRing {
+            perturbation_phase: phase,
+            ..base
+        }
+        .build(m)
+        .elastic_energy()
+    };
+    let e0 = energy(0.0);
+    let whole = energy(7.0 * seg);
+    eprintln!("energy: phase 0 {e0:e}, 7 segments {whole:e}");
+    assert!((whole - e0).abs() < 1e-12 * e0, "{e0} {whole}");
+    let d1 = |phase: f64| {
+        TwistedRing {
+            perturbation_phase: phase,
+            ..base
+        }
+        .build(m)
+        .triad[0]
+            .x_axis
+    };
+    // At s = 0 the phase-0 perturbation vanishes; with θ₀ = 1 it is ε sin(−1).
+    let turned = d1(0.0).angle_between(d1(1.0));
+    assert!((turned - 0.4 * 1f64.sin()).abs() < 1e-9, "{turned}");
+    // The perturbation is really there: the unperturbed ring has less energy.
+    let flat = ring(l, 2, 0.0).build(m).elastic_energy();
+    assert!(e0 > flat * (1.0 + 1e-6), "{e0} {flat}");
 }

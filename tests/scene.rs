@@ -519,3 +519,37 @@ fn delta_kernel_is_read_and_bad_values_named() {
         );
     }
 }
+
+/// `fluid.advection`: "central" and "off" are read and kept through the
+/// record; a scene without the key keeps the paper's upwind form and an
+/// unchanged record; anything else is refused naming the key and the forms.
+#[test]
+fn advection_is_read_and_bad_values_named() {
+    use ibrod::fluid::Advection;
+    let q = quick();
+    for (value, want) in [("central", Advection::Central), ("off", Advection::Off)] {
+        let text = with(&q, "viscosity", &format!("0.01\nadvection = \"{value}\""));
+        let s = Scene::from_toml(&text, "adv.toml").unwrap();
+        assert_eq!(s.fluid.advection, want);
+        let json = serde_json::to_string(&s).unwrap();
+        assert!(
+            json.contains(&format!("\"advection\":\"{value}\"")),
+            "{json}"
+        );
+    }
+    let plain = Scene::from_toml(&q, "quick").unwrap();
+    assert_eq!(plain.fluid.advection, Advection::Upwind);
+    let json = serde_json::to_string(&plain).unwrap();
+    assert!(!json.contains("advection"), "{json}");
+    for (value, says) in [("\"centre\"", "unknown form"), ("true", "in quotes")] {
+        let e = error_of(&with(
+            &q,
+            "viscosity",
+            &format!("0.01\nadvection = {value}"),
+        ));
+        assert!(
+            e.contains("fluid.advection") && e.contains(says) && e.contains("\"central\""),
+            "{value}: {e}"
+        );
+    }
+}

@@ -42,6 +42,8 @@ pub struct FluidParams {
     pub viscosity: f64,
     /// Δt
     pub dt: f64,
+    /// The form of ρ (u·∇) u in (57).
+    pub advection: crate::fluid::Advection,
 }
 
 /// A collocated vector field as three scalar fields in the grid layout.

@@ -4,6 +4,7 @@
 //! and the f32 wgpu backend. `select` builds the one a run asks for; it is
 //! the only module that knows both.
 
+pub mod advection;
 pub mod backend;
 pub mod cpu;
 pub mod delta;
@@ -11,6 +12,7 @@ pub mod gpu;
 pub mod grid;
 pub mod select;
 
+pub use advection::Advection;
 pub use backend::{FluidBackend, FluidSummary, Precision, RodCoupling, RodVelocity};
 pub use cpu::CpuFluid;
 pub use grid::{FluidParams, Grid, VectorField};

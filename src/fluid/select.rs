@@ -50,6 +50,7 @@ pub fn create(
         density: scene.fluid.density,
         viscosity: scene.fluid.viscosity,
         dt: scene.time.dt,
+        advection: scene.fluid.advection,
     };
     let name = crate::device::requested_name(gpu.adapter.as_deref());
     // Refuse a scene the backend's precision cannot hold before allocating.

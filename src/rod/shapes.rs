@@ -15,6 +15,10 @@ pub struct TwistedRing {
     pub twists: i32,
     /// ε of (21)-(22).
     pub perturbation: f64,
+    /// θ₀ in ε sin(s/r0 − θ₀): where along the ring the perturbation peaks,
+    /// 0 in the paper. For a ring with a1 = a2 a phase is the perturbation
+    /// turned about the ring's axis against the fixed points and lattice.
+    pub perturbation_phase: f64,
     pub center: DVec3,
 }
 
@@ -70,7 +74,7 @@ impl TwistedRing {
             x.push(self.center + r1 * rhat); // (13)
             let d3 = cb * that + sb * z; // (14)
             let e = -sb * that + cb * z; // (15)
-            let phi = p * th + self.perturbation * th.sin(); // (21)-(22)
+            let phi = p * th + self.perturbation * (th - self.perturbation_phase).sin(); // (21)-(22)
             let (sp, cp) = phi.sin_cos();
             let d1 = cp * e + sp * rhat; // (16)
             let d2 = -sp * e + cp * rhat; // (17)

@@ -235,6 +235,7 @@ impl Scene {
             input(p, &k("stretch_modulus"), r.stretch_modulus, false);
             for (key, v) in [
                 ("perturbation", r.perturbation),
+                ("perturbation_phase", r.perturbation_phase),
                 ("pitch", r.pitch),
                 ("twists", r.twists),
                 ("intrinsic_twist", r.intrinsic_twist),

@@ -10,6 +10,7 @@
 
 use super::text::{ECHO_CHARS, LineIndex, echo, edit_distance, snippet};
 use super::{Domain, Fluid, Output, RodSpec, Scene, Shape, Time};
+use crate::fluid::Advection;
 use crate::fluid::delta::KernelShape;
 use std::collections::HashSet;
 use std::ops::Range;
@@ -67,7 +68,14 @@ const DOMAIN_KEYS: &[(&str, &str)] = &[
         "φ of the δ kernel: \"four-point\" (the paper's, default) or \"hat\"",
     ),
 ];
-const FLUID_KEYS: &[(&str, &str)] = &[("density", "ρ, g/cm³"), ("viscosity", "μ, g/(cm·s)")];
+const FLUID_KEYS: &[(&str, &str)] = &[
+    ("density", "ρ, g/cm³"),
+    ("viscosity", "μ, g/(cm·s)"),
+    (
+        "advection",
+        "the form of u·∇u: \"upwind\" (the paper's, default), \"central\" or \"off\"",
+    ),
+];
 const TIME_KEYS: &[(&str, &str)] = &[("dt", "Δt, s"), ("end", "the simulated end time, s")];
 const ROD_KEYS: &[(&str, &str)] = &[
     (
@@ -82,6 +90,10 @@ const ROD_KEYS: &[(&str, &str)] = &[
         "turns of D¹ about the rod (whole turns about a twisted ring)",
     ),
     ("perturbation", "ε of (21)-(22)"),
+    (
+        "perturbation_phase",
+        "θ₀ in ε sin(s/r0 − θ₀), rad: where the perturbation peaks (default 0)",
+    ),
     ("bend_modulus", "a, dyne·cm²"),
     ("twist_modulus", "a3, dyne·cm²"),
     ("shear_modulus", "b1 = b2, dyne"),
@@ -125,7 +137,13 @@ const COMMON_ROD_KEYS: &[&str] = &[
 /// Keys of one shape beyond the common ones.
 fn shape_keys(shape: Shape) -> &'static [&'static str] {
     match shape {
-        Shape::TwistedRing => &["radius", "points", "twists", "perturbation"],
+        Shape::TwistedRing => &[
+            "radius",
+            "points",
+            "twists",
+            "perturbation",
+            "perturbation_phase",
+        ],
         Shape::Straight => &[
             "points",
             "length",
@@ -447,10 +465,23 @@ impl<'t> Walker<'t> {
             Some(t) => Fluid {
                 density: self.f64(&t, "density"),
                 viscosity: self.f64(&t, "viscosity"),
+                advection: self
+                    .get(&t, "advection", false, |v| match v {
+                        DeValue::String(s) => Advection::parse(s.as_ref()).ok_or_else(|| {
+                            format!("unknown form; the forms are {}", Advection::NAMES)
+                        }),
+                        other => Err(format!(
+                            "must be {} in quotes, not {}",
+                            Advection::NAMES,
+                            article(other.type_str())
+                        )),
+                    })
+                    .unwrap_or_default(),
             },
             None => Fluid {
                 density: f64::NAN,
                 viscosity: f64::NAN,
+                advection: Advection::Upwind,
             },
         };
         let time = match self.table(root, "time", TIME_KEYS, true) {
@@ -611,6 +642,7 @@ impl<'t> Walker<'t> {
             twists: twists.or(ring.then_some(0.0)),
             perturbation: opt_f64(self, "perturbation", needs("perturbation"))
                 .or(ring.then_some(f64::NAN)),
+            perturbation_phase: opt_f64(self, "perturbation_phase", false),
             bend_modulus: self.f64(t, "bend_modulus"),
             twist_modulus: self.f64(t, "twist_modulus"),
             shear_modulus: self.f64(t, "shear_modulus"),
@@ -748,6 +780,7 @@ fn placeholder_rod() -> RodSpec {
         points: 0,
         twists: Some(0.0),
         perturbation: Some(f64::NAN),
+        perturbation_phase: None,
         bend_modulus: f64::NAN,
         twist_modulus: f64::NAN,
         shear_modulus: f64::NAN,

@@ -94,8 +94,8 @@ impl DragSetup {
             density: 1.0,
             viscosity: self.viscosity,
             dt: STOKES_DT,
+            advection: crate::fluid::Advection::Off,
         })?;
-        fluid.advection = false;
         let x = self.positions();
         let mut out = Vec::new();
         fluid.step(

@@ -14,9 +14,6 @@ pub struct CpuFluid {
     pub params: FluidParams,
     /// u^n
     pub u: VectorField,
-    /// Whether (57) includes the upwind advection term (on by default; off
-    /// only to test the linear (Stokes) part on its own).
-    pub advection: bool,
     solver: SpectralSolver,
     /// f_b, then (in place) the right-hand side r of (57).
     fb: VectorField,
@@ -150,7 +147,6 @@ impl CpuFluid {
         CpuFluid {
             params,
             u,
-            advection: true,
             solver,
             fb,
         }
@@ -194,7 +190,7 @@ impl CpuFluid {
 
     /// u^n → u^{n+1} under the current f_b.
     pub fn advance(&mut self) {
-        build_rhs(&self.params, &self.u, &mut self.fb, self.advection);
+        build_rhs(&self.params, &self.u, &mut self.fb);
         self.solver.solve(&mut self.fb, &mut self.u);
     }
 }

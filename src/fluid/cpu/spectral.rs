@@ -8,7 +8,7 @@
 //! and my, mz in 0..N. Modes with mx > N/2 are the complex conjugates of
 //! the stored (N - mx, -my, -mz) and are never formed.
 
-use crate::fluid::{FluidParams, Grid, VectorField};
+use crate::fluid::{Advection, FluidParams, Grid, VectorField};
 use rayon::prelude::*;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex64;
@@ -16,16 +16,17 @@ use rustfft::{Fft, FftPlanner};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Upwind advection a = Σ_α u_α G±_α u (57): G+ (55) where u_α < 0, G- (56)
-/// where u_α > 0; u_α = 0 contributes 0. Overwrites `a`.
-pub fn advection(grid: &Grid, u: &VectorField, a: &mut VectorField) {
-    rhs_pass(grid, u, a, |_, adv, _| adv, true);
+/// Advection a = Σ_α u_α G_α u in the form `form` (57): for upwind, G+ (55)
+/// where u_α < 0, G- (56) where u_α > 0, and u_α = 0 contributes 0.
+/// Overwrites `a`.
+pub fn advection(grid: &Grid, u: &VectorField, a: &mut VectorField, form: Advection) {
+    rhs_pass(grid, u, a, |_, adv, _| adv, form);
 }
 
 /// Turns `fb` into the right-hand side of (57), in place and in one pass:
-/// r = (ρ/Δt) u^n - ρ (u^n·∇±) u^n + f_b, or without the advection term
-/// when `advect` is false (for testing the linear solve on its own).
-pub fn build_rhs(params: &FluidParams, u: &VectorField, fb: &mut VectorField, advect: bool) {
+/// r = (ρ/Δt) u^n - ρ (u^n·∇±) u^n + f_b, with the advection term in the
+/// form `params.advection` (none when it is off).
+pub fn build_rhs(params: &FluidParams, u: &VectorField, fb: &mut VectorField) {
     let rdt = params.density / params.dt;
     let rho = params.density;
     rhs_pass(
@@ -33,19 +34,38 @@ pub fn build_rhs(params: &FluidParams, u: &VectorField, fb: &mut VectorField, ad
         u,
         fb,
         move |un, adv, f| rdt * un - rho * adv + f,
-        advect,
+        params.advection,
     );
 }
 
 /// One pass over the grid, parallel over z-planes: out = op(u, a(u), out)
-/// per component, with a(u) the upwind advection (0 when `advect` is off).
+/// per component, with a(u) the advection in the form `form` (0 when off).
 fn rhs_pass(
     grid: &Grid,
     u: &VectorField,
     out: &mut VectorField,
     op: impl Fn(f64, f64, f64) -> f64 + Sync,
-    advect: bool,
+    form: Advection,
 ) {
+    match form {
+        Advection::Upwind => rhs_pass_with(grid, u, out, op, Some(upwind)),
+        Advection::Central => rhs_pass_with(grid, u, out, op, Some(central)),
+        Advection::Off => rhs_pass_with(grid, u, out, op, None::<fn(_, _, _, _) -> f64>),
+    }
+}
+
+/// [`rhs_pass`] for one difference form: `difference` gives h Σ_α u_α G_α f
+/// at a node from the centre value and the minus/plus neighbours per axis.
+/// Generic, so each form's inner loop is compiled (and vectorised) on its own.
+fn rhs_pass_with<D>(
+    grid: &Grid,
+    u: &VectorField,
+    out: &mut VectorField,
+    op: impl Fn(f64, f64, f64) -> f64 + Sync,
+    difference: Option<D>,
+) where
+    D: Fn([f64; 3], f64, [f64; 3], [f64; 3]) -> f64 + Sync,
+{
     let n = grid.n;
     let plane = n * n;
     let inv_h = 1.0 / grid.h();
@@ -73,12 +93,12 @@ fn rhs_pass(
                     let o = &mut o[n * j..n * (j + 1)];
                     let f = &u.c[c];
                     let f0 = &f[row..row + n];
-                    if !advect {
+                    let Some(diff) = &difference else {
                         for i in 0..n {
                             o[i] = op(f0[i], 0.0, o[i]);
                         }
                         continue;
-                    }
+                    };
                     let [vx, vy, vz] = [
                         &u.c[0][row..row + n],
                         &u.c[1][row..row + n],
@@ -95,7 +115,7 @@ fn rhs_pass(
                     // ends wrap. Keeping the wrap out of the loop lets it vectorise.
                     let one = |i: usize, im: usize, ip: usize| {
                         let c0 = f0[i];
-                        upwind(
+                        diff(
                             [v[0][i], v[1][i], v[2][i]],
                             c0,
                             [f0[im], nb[0][i], nb[2][i]],
@@ -112,7 +132,7 @@ fn rhs_pass(
                         let (wx, wy, wz) = (&vx[1..=m], &vy[1..=m], &vz[1..=m]);
                         let oi = &mut o[1..=m];
                         for i in 0..m {
-                            let a = upwind(
+                            let a = diff(
                                 [wx[i], wy[i], wz[i]],
                                 c[i],
                                 [xm[i], ym[i], zm[i]],
@@ -140,6 +160,16 @@ fn upwind(v: [f64; 3], c0: f64, minus: [f64; 3], plus: [f64; 3]) -> f64 {
         let back = c0 - minus[a];
         let fwd = plus[a] - c0;
         s += v[a] * if v[a] > 0.0 { back } else { fwd };
+    }
+    s
+}
+
+/// h Σ_α u_α G⁰_α f: the central difference, (plus − minus)/2 per axis.
+#[inline(always)]
+fn central(v: [f64; 3], _c0: f64, minus: [f64; 3], plus: [f64; 3]) -> f64 {
+    let mut s = 0.0;
+    for a in 0..3 {
+        s += v[a] * 0.5 * (plus[a] - minus[a]);
     }
     s
 }

@@ -170,7 +170,7 @@ impl GpuFluid {
                 GridBuffers::grid_bytes(n / 2) as f64 / 1048576.0
             );
         }
-        let rhs = kernels::rhs(&ctx, &bufs, h, params.density, params.dt)?;
+        let rhs = kernels::rhs(&ctx, &bufs, &params)?;
         let solve = kernels::solve(&ctx, &bufs, h, params.density, params.viscosity, params.dt)?;
         let reduce = kernels::reduce(&ctx, &bufs)?;
         let fft = make_fft(&ctx, n, &bufs, fft)?;
@@ -195,7 +195,7 @@ impl GpuFluid {
         };
         let rhs_x = match &fft {
             Fft::Stockham(s) if tuning.fold_rhs && RhsX::fits(&ctx, bufs.split) => {
-                Some(RhsX::new(&ctx, s, &bufs, h, params.density, params.dt)?)
+                Some(RhsX::new(&ctx, s, &bufs, &params)?)
             }
             _ => None,
         };
@@ -303,22 +303,9 @@ impl GpuFluid {
             self.bufs.capacity = cap;
             self.readback = map_buffer(&self.ctx, "U,W.read", 32 * cap as u64);
             // rhs reads the rod header: rebind it to the new buffer.
-            self.rhs = kernels::rhs(
-                &self.ctx,
-                &self.bufs,
-                h,
-                self.params.density,
-                self.params.dt,
-            )?;
+            self.rhs = kernels::rhs(&self.ctx, &self.bufs, &self.params)?;
             if let (Some(_), Fft::Stockham(s)) = (&self.rhs_x, &self.fft) {
-                self.rhs_x = Some(RhsX::new(
-                    &self.ctx,
-                    s,
-                    &self.bufs,
-                    h,
-                    self.params.density,
-                    self.params.dt,
-                )?);
+                self.rhs_x = Some(RhsX::new(&self.ctx, s, &self.bufs, &self.params)?);
             }
         }
         let spread = kernels::spread(&self.ctx, &self.bufs, h, points)?;

@@ -20,6 +20,7 @@ use super::shaders::{self, bindings, wgsl_struct};
 use super::split::Split;
 use super::stockham::{FftLines, FftRealX, Pass, StockhamFft, grid};
 use crate::device::GpuContext;
+use crate::fluid::FluidParams;
 use anyhow::{Result, bail};
 
 /// Complex values per half of the fused kernels' workgroup arrays: the
@@ -46,7 +47,8 @@ wgsl_struct! {
         pub group_lines: u32,
         /// Grid points per direction.
         pub n: u32,
-        pub _pad0: u32,
+        /// [`crate::fluid::Advection::gpu_code`].
+        pub advection: u32,
         pub rho_over_dt: f32,
         pub rho: f32,
         pub inv_h: f32,
@@ -95,9 +97,7 @@ impl RhsX {
         ctx: &GpuContext,
         fft: &StockhamFft,
         b: &GridBuffers,
-        h: f64,
-        density: f64,
-        dt: f64,
+        fp: &FluidParams,
     ) -> Result<RhsX> {
         let split = b.split;
         if !Self::fits(ctx, split) {
@@ -122,9 +122,10 @@ impl RhsX {
             tw_step: x.tw_step,
             group_lines,
             n: split.n,
-            rho_over_dt: (density / dt) as f32,
-            rho: density as f32,
-            inv_h: (1.0 / h) as f32,
+            advection: fp.advection.gpu_code(),
+            rho_over_dt: (fp.density / fp.dt) as f32,
+            rho: fp.density as f32,
+            inv_h: (1.0 / fp.grid.h()) as f32,
             ..Default::default()
         };
         let shader = shaders::shader_named("fft_rhs_x")?;

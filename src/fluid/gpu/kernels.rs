@@ -6,6 +6,7 @@
 use super::shaders::{self, Field, Layout, bindings, wgsl_struct};
 use super::split::{self, Split};
 use crate::device::GpuContext;
+use crate::fluid::FluidParams;
 use anyhow::Result;
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;
@@ -317,7 +318,8 @@ wgsl_struct! {
     /// rhs.wgsl's `Params`.
     pub struct RhsParams as Params {
         pub n: u32,
-        pub _pad0: u32,
+        /// [`crate::fluid::Advection::gpu_code`].
+        pub advection: u32,
         pub _pad1: u32,
         pub _pad2: u32,
         pub rho_over_dt: f32,
@@ -342,15 +344,17 @@ bindings! {
     }
 }
 
-/// rhs.wgsl: r = (ρ/Δt) u − ρ (u·∇±) u + f_b, in place over f_b (57).
-pub fn rhs(ctx: &GpuContext, b: &GridBuffers, h: f64, density: f64, dt: f64) -> Result<Kernel> {
+/// rhs.wgsl: r = (ρ/Δt) u − ρ (u·∇) u + f_b, in place over f_b (57), with
+/// u·∇ in the form `fp.advection`.
+pub fn rhs(ctx: &GpuContext, b: &GridBuffers, fp: &FluidParams) -> Result<Kernel> {
     let shader = shaders::shader_named("rhs")?;
     let pipeline = shaders::pipeline_split(ctx, shader, b.split)?;
     let p = RhsParams {
         n: b.n as u32,
-        rho_over_dt: (density / dt) as f32,
-        rho: density as f32,
-        inv_h: (1.0 / h) as f32,
+        advection: fp.advection.gpu_code(),
+        rho_over_dt: (fp.density / fp.dt) as f32,
+        rho: fp.density as f32,
+        inv_h: (1.0 / fp.grid.h()) as f32,
         ..Default::default()
     };
     let params = uniform(ctx, "rhs.params", &p);
