@@ -387,6 +387,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("fig8d", include_str!("../assets/scenes/fig8d.toml")),
     ("fig9", include_str!("../assets/scenes/fig9.toml")),
     (
+        "fig9-crossing",
+        include_str!("../assets/scenes/fig9-crossing.toml"),
+    ),
+    (
         "helix-rest",
         include_str!("../assets/scenes/helix-rest.toml"),
     ),

@@ -207,6 +207,7 @@ fn scenes_lists_every_builtin_and_bad_names_are_explained() {
         "fig8a",
         "fig8d",
         "fig9",
+        "fig9-crossing",
         "converge-32",
         "converge-256",
     ] {
@@ -643,6 +644,10 @@ fn validate_smoke_writes_every_section() {
         "| fig9-n40 |",
         "## Table 4 at the paper's time",
         "| hat |",
+        "| central |",
+        "| off |",
+        "The time of comparison",
+        "| fig9-phase-pi4 |",
         "<!-- /validate:table4 -->",
         "Machine:",
         "Smoke run",

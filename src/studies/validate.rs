@@ -773,7 +773,8 @@ fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
     cx.verdicts.push((
         Some(crossed),
         format!(
-            "Figure 9 (p = 2, n_r = {}): {}; the paper's run crossed between t = 118 s and 136 s and Tw dropped to 0.",
+            "Figure 9 (p = 2, n_r = {}): {}; the paper's run crossed between t = 118 s and 136 s and Tw dropped to 0 \
+             (the Self-crossing section tests one choice per run, the perturbation's phase among them).",
             rs.points,
             if crossed {
                 format!("self-crossing detected ({})", crossings_text(&dir))
@@ -811,7 +812,8 @@ fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
     let _ = writeln!(
         md,
         "Tw went from {:.3} at t = 0 to {:.3} at the end; final state *{}* (Wr {:.3}). Paper: after the crossing \
-         the twist drops and the ring relaxes back towards the circle.\n",
+         the twist drops and the ring relaxes back towards the circle. The section \"Self-crossing: Figures 6 and \
+         9\" below tests one discretisation choice per run, the perturbation's phase among them.\n",
         tw_start,
         tw_end,
         r.class.map_or("none", |c| c.state.as_str()),
