@@ -6,7 +6,7 @@
 //! and kernel, is reused (each takes about 25 min on 2 cores).
 
 use crate::fluid::delta::KernelShape;
-use crate::fluid::{BackendKind, GpuOptions};
+use crate::fluid::{Advection, BackendKind, GpuOptions};
 use crate::studies::converge::{self, Report};
 use crate::studies::open_rods::Section;
 use anyhow::{Context, Result};
@@ -26,6 +26,8 @@ pub struct Budget {
     pub end: f64,
     /// δ width for every rung (None: the scenes' h₆₄).
     pub delta_width: Option<f64>,
+    /// Earlier comparison times of the 4-point ladder.
+    pub at: Vec<f64>,
 }
 
 impl Budget {
@@ -34,6 +36,7 @@ impl Budget {
             rungs: vec![32, 64, 128],
             end: 40.0,
             delta_width: None,
+            at: vec![5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0],
         }
     }
 
@@ -42,12 +45,14 @@ impl Budget {
             rungs: vec![16, 32, 64],
             end: 0.1,
             delta_width: Some(converge::REDUCED_DELTA_WIDTH),
+            at: vec![0.04, 0.06],
         }
     }
 }
 
-/// A saved ladder of these rungs, end and coarse kernel, if there is one.
-fn saved(dir: &Path, b: &Budget, kernel: KernelShape) -> Option<Report> {
+/// A saved ladder of these rungs, end, earlier times and coarse kernel, if
+/// there is one.
+fn saved(dir: &Path, b: &Budget, kernel: KernelShape, at: &[f64]) -> Option<Report> {
     let text = std::fs::read_to_string(dir.join("converge.json")).ok()?;
     let r: Report = serde_json::from_str(&text).ok()?;
     let rungs: Vec<usize> = r.rows.iter().map(|row| row.cells).collect();
@@ -56,8 +61,9 @@ fn saved(dir: &Path, b: &Budget, kernel: KernelShape) -> Option<Report> {
     let width_ok = b
         .delta_width
         .is_none_or(|c| (coarse.delta_width - c).abs() < 1e-12);
-    (r.end == b.end && rungs == b.rungs && width_ok && (!half || coarse.kernel == kernel))
-        .then_some(r)
+    let times: Vec<f64> = r.earlier.iter().map(|c| c.time).collect();
+    let same = r.end == b.end && rungs == b.rungs && times == at;
+    (same && width_ok && (!half || coarse.kernel == kernel)).then_some(r)
 }
 
 fn ladder(
@@ -66,9 +72,10 @@ fn ladder(
     kind: BackendKind,
     gpu: &GpuOptions,
     kernel: KernelShape,
+    at: &[f64],
 ) -> Result<Report> {
     let dir = work.join(format!("table4-{}", kernel.name()));
-    if let Some(r) = saved(&dir, b, kernel) {
+    if let Some(r) = saved(&dir, b, kernel, at) {
         println!("validate: reusing the ladder in {}", dir.display());
         return Ok(r);
     }
@@ -85,7 +92,8 @@ fn ladder(
         width: b.delta_width,
         coarse_kernel: kernel,
     };
-    converge::run(&b.rungs, b.end, &[kind], gpu, delta, false, &dir)
+    let times = converge::Times { end: b.end, at };
+    converge::run(&b.rungs, times, &[kind], gpu, delta, false, &dir)
 }
 
 /// ‖u(Δt) − u(Δt/2)‖ on one grid at the ladder's end: the time-step part
@@ -99,6 +107,29 @@ struct TimeStepRow {
     wall_s: f64,
 }
 
+/// Rows saved in `file` when `fits` accepts them, else `compute`d and saved:
+/// each row set takes minutes, and `validate` reruns sections.
+fn cached<T: Serialize + for<'de> Deserialize<'de>>(
+    file: &Path,
+    fits: impl Fn(&[T]) -> bool,
+    compute: impl FnOnce() -> Result<Vec<T>>,
+) -> Result<Vec<T>> {
+    if let Ok(text) = std::fs::read_to_string(file)
+        && let Ok(rows) = serde_json::from_str::<Vec<T>>(&text)
+        && fits(&rows)
+    {
+        println!("validate: reusing the rows in {}", file.display());
+        return Ok(rows);
+    }
+    let rows = compute()?;
+    if let Some(dir) = file.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    std::fs::write(file, serde_json::to_string_pretty(&rows)? + "\n")
+        .with_context(|| format!("cannot write {}", file.display()))?;
+    Ok(rows)
+}
+
 /// The Δt-halving rows for the ladder's first two rungs, reused from
 /// `work/table4-dt/rows.json` when it holds the same grids, steps and end.
 fn time_step_rows(
@@ -107,46 +138,107 @@ fn time_step_rows(
     kind: BackendKind,
     gpu: &GpuOptions,
 ) -> Result<Vec<TimeStepRow>> {
-    let dir = work.join("table4-dt");
-    let file = dir.join("rows.json");
     let mut want = Vec::new();
     for &n in b.rungs.iter().take(2) {
         want.push((n, converge::rung_scene(n, b.end, b.delta_width)?));
     }
-    if let Ok(text) = std::fs::read_to_string(&file)
-        && let Ok(rows) = serde_json::from_str::<Vec<TimeStepRow>>(&text)
-        && rows.len() == want.len()
-        && rows
+    let fits = |rows: &[TimeStepRow]| {
+        rows.len() == want.len()
+            && rows
+                .iter()
+                .zip(&want)
+                .all(|(r, (n, s))| r.cells == *n && r.dt == s.time.dt && r.end == b.end)
+    };
+    cached(&work.join("table4-dt").join("rows.json"), fits, || {
+        let mut rows = Vec::new();
+        for (n, scene) in &want {
+            println!(
+                "validate: {n}³ with Δt = {} and Δt/2 to t = {} s",
+                scene.time.dt, b.end
+            );
+            let t0 = std::time::Instant::now();
+            let (_, u) = converge::run_rung(scene, kind, gpu)?;
+            let mut half = scene.clone();
+            half.time.dt *= 0.5;
+            let (_, u2) = converge::run_rung(&half, kind, gpu)?;
+            rows.push(TimeStepRow {
+                cells: *n,
+                dt: scene.time.dt,
+                end: b.end,
+                l2: converge::l2_common(&u, *n, &u2, *n, scene.domain.length)?,
+                wall_s: t0.elapsed().as_secs_f64(),
+            });
+        }
+        Ok(rows)
+    })
+}
+
+/// ‖u_upwind − u_form‖ on one grid at the ladder's end: what the paper's
+/// first-order upwind form contributes to a rung's error, to set beside
+/// ‖u_m − u_2m‖ (central differences are second order).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct AdvectionRow {
+    cells: usize,
+    form: Advection,
+    end: f64,
+    l2: [f64; 3],
+    wall_s: f64,
+}
+
+const OTHER_FORMS: [Advection; 2] = [Advection::Central, Advection::Off];
+
+/// The first two rungs with central advection and with none, against the
+/// upwind run, reused from `work/table4-advection/rows.json` when it holds
+/// the same grids, forms and end.
+fn advection_rows(
+    b: &Budget,
+    work: &Path,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+) -> Result<Vec<AdvectionRow>> {
+    let mut want = Vec::new();
+    for &n in b.rungs.iter().take(2) {
+        want.push((n, converge::rung_scene(n, b.end, b.delta_width)?));
+    }
+    let fits = |rows: &[AdvectionRow]| {
+        let expect: Vec<(usize, Advection)> = want
             .iter()
-            .zip(&want)
-            .all(|(r, (n, s))| r.cells == *n && r.dt == s.time.dt && r.end == b.end)
-    {
-        println!("validate: reusing the time-step rows in {}", file.display());
-        return Ok(rows);
-    }
-    let mut rows = Vec::new();
-    for (n, scene) in want {
-        println!(
-            "validate: {n}³ with Δt = {} and Δt/2 to t = {} s",
-            scene.time.dt, b.end
-        );
-        let t0 = std::time::Instant::now();
-        let (_, u) = converge::run_rung(&scene, kind, gpu)?;
-        let mut half = scene.clone();
-        half.time.dt *= 0.5;
-        let (_, u2) = converge::run_rung(&half, kind, gpu)?;
-        rows.push(TimeStepRow {
-            cells: n,
-            dt: scene.time.dt,
-            end: b.end,
-            l2: converge::l2_common(&u, n, &u2, n, scene.domain.length)?,
-            wall_s: t0.elapsed().as_secs_f64(),
-        });
-    }
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    std::fs::write(&file, serde_json::to_string_pretty(&rows)? + "\n")
-        .with_context(|| format!("cannot write {}", file.display()))?;
-    Ok(rows)
+            .flat_map(|(n, _)| OTHER_FORMS.map(|f| (*n, f)))
+            .collect();
+        rows.len() == expect.len()
+            && rows
+                .iter()
+                .zip(&expect)
+                .all(|(r, (n, f))| r.cells == *n && r.form == *f && r.end == b.end)
+    };
+    cached(
+        &work.join("table4-advection").join("rows.json"),
+        fits,
+        || {
+            let mut rows = Vec::new();
+            for (n, scene) in &want {
+                println!(
+                    "validate: {n}³ with upwind, central and no advection to t = {} s",
+                    b.end
+                );
+                let (_, u) = converge::run_rung(scene, kind, gpu)?;
+                for form in OTHER_FORMS {
+                    let t0 = std::time::Instant::now();
+                    let mut other = scene.clone();
+                    other.fluid.advection = form;
+                    let (_, v) = converge::run_rung(&other, kind, gpu)?;
+                    rows.push(AdvectionRow {
+                        cells: *n,
+                        form,
+                        end: b.end,
+                        l2: converge::l2_common(&u, *n, &v, *n, scene.domain.length)?,
+                        wall_s: t0.elapsed().as_secs_f64(),
+                    });
+                }
+            }
+            Ok(rows)
+        },
+    )
 }
 
 fn triple(v: [f64; 3]) -> String {
@@ -154,8 +246,12 @@ fn triple(v: [f64; 3]) -> String {
 }
 
 pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
-    let four = ladder(b, work, kind, gpu, KernelShape::FourPoint)?;
-    let hat = ladder(b, work, kind, gpu, KernelShape::Hat)?;
+    // The rows of minutes first, so a failure shows before the hour-long ladders.
+    let dt_rows = time_step_rows(b, work, kind, gpu)?;
+    let adv_rows = advection_rows(b, work, kind, gpu)?;
+    // Only the paper's kernel is compared at earlier times too.
+    let four = ladder(b, work, kind, gpu, KernelShape::FourPoint, &b.at)?;
+    let hat = ladder(b, work, kind, gpu, KernelShape::Hat, &[])?;
     let mut md = String::new();
     let rungs = b
         .rungs
@@ -205,7 +301,6 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
     }
     let _ = writeln!(md);
     // The time step alone: halve Δt on a rung's own grid.
-    let dt_rows = time_step_rows(b, work, kind, gpu)?;
     let _ = writeln!(
         md,
         "The time step alone: each of the first two rungs again with Δt halved, on its own grid. A first-order \
@@ -241,16 +336,16 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
         let all = time_share.iter().map(|(_, s)| worst(s)).fold(0.0, f64::max);
         let _ = writeln!(
             md,
-            "\nThe time-step error (2‖u(Δt) − u(Δt/2)‖) is at most {each} of the ladder's difference: the ladder \
-             measures {}.\n",
+            "\nThe time-step error (2‖u(Δt) − u(Δt/2)‖) is at most {each} of the ladder's difference: {}.\n",
             if all < 0.25 {
-                "the mesh error, whose ratio of about 4 is second order in h; the paper's ratios of 2 are what a \
-                 first-order error dominating its differences would give (a time-step error larger than ours would)"
+                "the time step is not what the ladder's differences are made of"
             } else {
-                "mesh and time-step error of comparable size"
+                "the time step is a large part of the ladder's differences"
             }
         );
     }
+    advection_table(&mut md, &adv_rows, &four);
+    timing_table(&mut md, b, &four);
     let _ = writeln!(
         md,
         "The m = 64 ratio needs the 256³ rung (`ibrod converge --rungs 64,128,256 --end 40`, for a GPU); \
@@ -293,4 +388,187 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
             ),
         )],
     })
+}
+
+/// The advection rows beside the ladder's differences.
+fn advection_table(md: &mut String, rows: &[AdvectionRow], four: &Report) {
+    let _ = writeln!(
+        md,
+        "The advection form alone: each of the first two rungs again with central differences (second order) and \
+         with no u·∇u term, on its own grid, against the paper's upwind run. The upwind form's own first-order \
+         error is about ‖u_upwind − u_central‖.\n\n\
+         | grid | form | ‖u_upwind − u_form‖ (u / v / w) | ‖u_m − u_2m‖ of the ladder | form part / ladder difference | wall s |\n|---|---|---|---|---|---|"
+    );
+    let mut central_share: Vec<(usize, f64)> = Vec::new();
+    for r in rows {
+        let i = four.rows.iter().position(|x| x.cells == r.cells);
+        let ladder_diff = i.and_then(|i| four.rows[i].l2_to_next);
+        let share = ladder_diff.map(|d| std::array::from_fn::<f64, 3, _>(|c| r.l2[c] / d[c]));
+        if let (Advection::Central, Some(s)) = (r.form, share) {
+            central_share.push((r.cells, s.iter().copied().fold(0.0, f64::max)));
+        }
+        let _ = writeln!(
+            md,
+            "| {}³ | {} | {} | {} | {} | {:.0} |",
+            r.cells,
+            r.form.name(),
+            r.l2.map(|v| format!("{v:.3e}")).join(" / "),
+            ladder_diff.map_or("–".into(), |d| d.map(|v| format!("{v:.3}")).join(" / ")),
+            share.map_or("–".into(), |s| s.map(|v| format!("{v:.3}")).join(" / ")),
+            r.wall_s
+        );
+    }
+    if !central_share.is_empty() {
+        let each = central_share
+            .iter()
+            .map(|(n, s)| format!("{:.1}% on {n}³", 100.0 * s))
+            .collect::<Vec<_>>()
+            .join(" and ");
+        let worst = central_share.iter().map(|(_, s)| *s).fold(0.0, f64::max);
+        let _ = writeln!(
+            md,
+            "\nReplacing upwind by central differences moves u by {each} of the ladder's difference (the largest \
+             component): {}.\n",
+            if worst < 0.25 {
+                "the upwind form's first-order error is not what the ladder's differences are made of"
+            } else {
+                "the upwind form's first-order error is a large part of the ladder's differences"
+            }
+        );
+    }
+}
+
+/// Where each rung's ring is in its motion at each comparison time, with
+/// the ratio there: a difference at one time is an error estimate only when
+/// the rungs are at the same stage.
+fn timing_table(md: &mut String, b: &Budget, four: &Report) {
+    let m = match four.rows.first() {
+        Some(r) if four.rows.len() >= 3 => r.cells,
+        _ => return,
+    };
+    // (time, ratio, ‖u_m − u_2m‖ / ‖u_2m‖, the three rungs' norms-by-index)
+    let mut at: Vec<(f64, Option<[f64; 3]>, Option<f64>)> = Vec::new();
+    for c in &four.earlier {
+        let rel = match (
+            c.l2_to_next.first().copied().flatten(),
+            c.norms.get(1).copied().flatten(),
+        ) {
+            (Some(d), Some(u)) => Some(norm3(d) / norm3(u)),
+            _ => None,
+        };
+        at.push((c.time, c.ratios.first().map(|q| q.ratio), rel));
+    }
+    let rel_end = match (four.rows[0].l2_to_next, four.rows[1].norm) {
+        (Some(d), Some(u)) => Some(norm3(d) / norm3(u)),
+        _ => None,
+    };
+    at.push((four.end, four.ratios.first().map(|q| q.ratio), rel_end));
+    let _ = writeln!(
+        md,
+        "The time of comparison: the 4-point ladder compared also at earlier times (`ibrod converge --at`), with \
+         each rung's fluid kinetic energy and ring writhe then (writhe 0 is the circle). The paper chose t = 40 s \
+         as \"roughly halfway to its final configuration\", with \"significant motion still underway\".\n\n\
+         | t (s) | ratio m = {m} (u / v / w) | ‖u_{m} − u_{}‖ / ‖u_{}‖ | kinetic energy {} | writhe {} |\n|---|---|---|---|---|",
+        2 * m,
+        2 * m,
+        four.rows
+            .iter()
+            .take(3)
+            .map(|r| format!("{}³", r.cells))
+            .collect::<Vec<_>>()
+            .join(" / "),
+        four.rows
+            .iter()
+            .take(3)
+            .map(|r| format!("{}³", r.cells))
+            .collect::<Vec<_>>()
+            .join(" / "),
+    );
+    let col = |t: f64, f: fn(&converge::Motion) -> f64| {
+        four.rows
+            .iter()
+            .take(3)
+            .map(|r| {
+                r.motion_at(t)
+                    .map_or("–".into(), |x| format!("{:.2e}", f(&x)))
+            })
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    for (t, q, rel) in &at {
+        let _ = writeln!(
+            md,
+            "| {t} | {} | {} | {} | {} |",
+            q.map_or("–".into(), triple),
+            rel.map_or("–".into(), |v| format!("{v:.3}")),
+            col(*t, |x| x.kinetic_energy),
+            col(*t, |x| x.writhe)
+        );
+    }
+    let _ = writeln!(md);
+    // The growth rate of each rung's instability over the 10 s before the
+    // last comparison: KE ∝ e^{2σt} while the ring is near the circle.
+    let (t1, t2) = (b.end - 15.0, b.end - 5.0);
+    if t1 > 0.0 {
+        let rates: Vec<(usize, f64)> = four
+            .rows
+            .iter()
+            .take(3)
+            .filter_map(|r| {
+                let (a, z) = (r.motion_at(t1)?, r.motion_at(t2)?);
+                Some((
+                    r.cells,
+                    (z.kinetic_energy / a.kinetic_energy).ln() / (2.0 * (t2 - t1)),
+                ))
+            })
+            .collect();
+        if rates.len() == 3 {
+            let _ = writeln!(
+                md,
+                "Growth rate σ of the instability from the kinetic energy between t = {t1} and {t2} s \
+                 (KE ∝ e^(2σt)): {}.\n",
+                rates
+                    .iter()
+                    .map(|(n, s)| format!("{s:.3}/s on {n}³"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
+    let end_ke: Vec<f64> = four
+        .rows
+        .iter()
+        .take(3)
+        .filter_map(|r| r.motion_at(four.end).map(|x| x.kinetic_energy))
+        .collect();
+    if let ([k0, k1, ..], Some(rel)) = (end_ke.as_slice(), rel_end) {
+        let (m2, m4) = (2 * m, 4 * m);
+        let reading = if rel > 0.7 && k0 / k1 < 0.1 {
+            format!(
+                "the {m}³ ring has not yet left the circle while the finer ones are buckling, so the m = {m} \
+                 ratio sets the {m2}³ flow itself against the {m2}³–{m4}³ difference. It is not an order of \
+                 convergence; it measures how much later the {m}³ ring's instability grows"
+            )
+        } else if rel > 0.7 {
+            format!(
+                "the {m}³–{m2}³ difference is as large as the flow itself, so the rungs are outside the \
+                 asymptotic range and the ratio is not an order of convergence"
+            )
+        } else {
+            "the rungs are at comparable stages of the motion, so the ratio is an error ratio"
+                .to_string()
+        };
+        let _ = writeln!(
+            md,
+            "At t = {} s the {m}³ ring's flow has {:.2}% of the {m2}³ ring's kinetic energy, and ‖u_{m} − u_{m2}‖ \
+             is {:.2} of ‖u_{m2}‖: {reading}.\n",
+            four.end,
+            100.0 * k0 / k1,
+            rel,
+        );
+    }
+}
+
+fn norm3(d: [f64; 3]) -> f64 {
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
