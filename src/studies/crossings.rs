@@ -498,7 +498,7 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
                 .class
                 .map_or(("unclassified", f64::NAN), |c| (c.state.as_str(), c.writhe));
             format!(
-                " With the perturbation turned to θ₀ = π/4 the ring crosses ({}) and ends {state} with Lk {:.2}, \
+                " With the perturbation turned to θ₀ = π/4 the ring crosses ({}); its final state is {state}, with Lk {:.2}, \
                  Wr {wr:.2}, so Tw {:.2}: the paper's Figure 9, which crosses between t = 118 and 136 s, loses its \
                  twist (\"the twist has dropped to p = 0\") and relaxes back to the circle. That is the built-in \
                  scene `fig9-crossing`. Whether the pressed strands of the coiled ring slip through each other \
