@@ -130,6 +130,16 @@ fn cached<T: Serialize + for<'de> Deserialize<'de>>(
     Ok(rows)
 }
 
+/// The ladder's first two rungs and their scenes: the rows that rerun a
+/// rung with one choice changed use these (the finest is too costly).
+fn first_rungs(b: &Budget) -> Result<Vec<(usize, crate::scene::Scene)>> {
+    b.rungs
+        .iter()
+        .take(2)
+        .map(|&n| Ok((n, converge::rung_scene(n, b.end, b.delta_width)?)))
+        .collect()
+}
+
 /// The Δt-halving rows for the ladder's first two rungs, reused from
 /// `work/table4-dt/rows.json` when it holds the same grids, steps and end.
 fn time_step_rows(
@@ -138,10 +148,7 @@ fn time_step_rows(
     kind: BackendKind,
     gpu: &GpuOptions,
 ) -> Result<Vec<TimeStepRow>> {
-    let mut want = Vec::new();
-    for &n in b.rungs.iter().take(2) {
-        want.push((n, converge::rung_scene(n, b.end, b.delta_width)?));
-    }
+    let want = first_rungs(b)?;
     let fits = |rows: &[TimeStepRow]| {
         rows.len() == want.len()
             && rows
@@ -196,10 +203,7 @@ fn advection_rows(
     kind: BackendKind,
     gpu: &GpuOptions,
 ) -> Result<Vec<AdvectionRow>> {
-    let mut want = Vec::new();
-    for &n in b.rungs.iter().take(2) {
-        want.push((n, converge::rung_scene(n, b.end, b.delta_width)?));
-    }
+    let want = first_rungs(b)?;
     let fits = |rows: &[AdvectionRow]| {
         let expect: Vec<(usize, Advection)> = want
             .iter()
