@@ -9,8 +9,9 @@
 #   2. `ibrod bench` with both FFTs (ours also with --separate-passes) at 64³, 128³, 256³, 512³ (a size that
 #      does not fit, or that an FFT does not support, is reported and the
 #      other sizes are still measured);
-#   3. `ibrod converge --rungs 32,64,128,256 --end 40 --backend gpu` (paper
-#      Tables 3/4) with the f32 GPU against f64 CPU row on 32³;
+#   3. `ibrod converge --rungs 32,64,128,256 --end 40 --at 10,20,30 --backend gpu`
+#      (paper Tables 3/4; the m = 64 ratio, and each rung's motion at each
+#      comparison time) with the f32 GPU against f64 CPU row on 32³;
 #   4. the fig4 scene to t = 120 s on the GPU and on the CPU backend, onset
 #      of buckling and final Tw, Wr, Lk side by side;
 #   5. frames of the GPU fig4 run rendered on the GPU adapter.
@@ -81,11 +82,11 @@ step() {
 
 if [ $small = 1 ]; then
   sizes="16 32"; bench_steps=5
-  rungs=16,32; conv_end=0.2; conv_extra=(--delta-width 0.3125)
+  rungs=16,32; conv_end=0.2; conv_extra=(--delta-width 0.3125 --at 0.1)
   fig_scene=quick; fig_end=0.5; fig_every=(); frame_size=320x160
 else
   sizes="64 128 256 512"; bench_steps=20
-  rungs=32,64,128,256; conv_end=40; conv_extra=()
+  rungs=32,64,128,256; conv_end=40; conv_extra=(--at 10,20,30)
   fig_scene=fig4; fig_end=120; frame_size=1280x640
 fi
 
