@@ -553,3 +553,14 @@ fn advection_is_read_and_bad_values_named() {
         );
     }
 }
+
+/// `fig9-crossing` is the validated run `fig9-phase-pi4`: the paper's
+/// Figure 9 scene with θ₀ = π/4 and nothing else changed but the name.
+#[test]
+fn fig9_crossing_is_fig9_with_the_perturbation_turned_by_a_quarter_pi() {
+    let (_, mut want) = Scene::load("fig9").unwrap();
+    let (_, got) = Scene::load("fig9-crossing").unwrap();
+    want.rod[0].perturbation_phase = Some(std::f64::consts::FRAC_PI_4);
+    want.name = got.name.clone();
+    assert_eq!(got.resolved(), want.resolved());
+}
