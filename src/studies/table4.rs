@@ -539,6 +539,38 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
             );
         }
     }
+    // When each rung's ring leaves the circle: its writhe first reaching
+    // ONSET_WRITHE, interpolated in ln|Wr| between the 1 s samples.
+    let onsets: Vec<Option<f64>> = four.rows.iter().take(3).map(onset).collect();
+    if let [Some(a), Some(b2), Some(c)] = onsets[..] {
+        let (m2, m4) = (2 * m, 4 * m);
+        let _ = writeln!(
+            md,
+            "Onset, the time the writhe first reaches {ONSET_WRITHE}: {a:.1} s on {m}³, {b2:.1} s on {m2}³, {c:.1} s on \
+             {m4}³. The onset moves by {:.1} s from {m}³ to {m2}³ and by {:.1} s from {m2}³ to {m4}³, a ratio of \
+             {:.2} (2 for an onset time converging at first order, 4 at second).\n",
+            a - b2,
+            b2 - c,
+            (a - b2) / (b2 - c)
+        );
+    } else if onsets.iter().any(Option::is_some) {
+        let each = four
+            .rows
+            .iter()
+            .take(3)
+            .zip(&onsets)
+            .map(|(r, t)| {
+                t.map_or(format!("not by {} s on {}³", four.end, r.cells), |t| {
+                    format!("{t:.1} s on {}³", r.cells)
+                })
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let _ = writeln!(
+            md,
+            "Onset, the time the writhe first reaches {ONSET_WRITHE}: {each}.\n"
+        );
+    }
     let end_ke: Vec<f64> = four
         .rows
         .iter()
@@ -571,6 +603,29 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
             rel,
         );
     }
+}
+
+/// The writhe that marks a ring leaving the circle: far above the initial
+/// state's (|Wr| < 1e-4 in the first seconds on every rung) and far below
+/// a coiled ring's (order 1).
+const ONSET_WRITHE: f64 = 1e-3;
+
+/// The first time a rung's |writhe| reaches [`ONSET_WRITHE`], interpolated
+/// in ln|Wr| between its motion samples (linearly when one is zero).
+fn onset(row: &converge::RungRow) -> Option<f64> {
+    let m = &row.motion;
+    let i = m.iter().position(|x| x.writhe.abs() >= ONSET_WRITHE)?;
+    if i == 0 {
+        return Some(m[0].time);
+    }
+    let (a, b) = (m[i - 1], m[i]);
+    let (wa, wb) = (a.writhe.abs(), b.writhe.abs());
+    let f = if wa > 0.0 {
+        (ONSET_WRITHE / wa).ln() / (wb / wa).ln()
+    } else {
+        (ONSET_WRITHE - wa) / (wb - wa)
+    };
+    Some(a.time + f * (b.time - a.time))
 }
 
 fn norm3(d: [f64; 3]) -> f64 {
