@@ -148,6 +148,9 @@ enum Command {
         /// φ of the δ kernel on rungs where c = h/2 (the 4-point φ breaks (37)-(38) there; the hat keeps them).
         #[arg(long, value_enum, default_value = "four-point")]
         coarse_kernel: ibrod::fluid::delta::KernelShape,
+        /// The form of u·∇u on every rung (the paper's is upwind, first order in h).
+        #[arg(long, value_enum, default_value = "upwind")]
+        advection: ibrod::fluid::Advection,
         /// Skip the f32 GPU against f64 CPU comparison on the coarsest rung.
         #[arg(long)]
         no_precision: bool,
@@ -334,6 +337,7 @@ fn main() -> ExitCode {
             gpu,
             delta_width,
             coarse_kernel,
+            advection,
             no_precision,
             out,
         } => ibrod::studies::converge::run(
@@ -344,6 +348,7 @@ fn main() -> ExitCode {
             ibrod::studies::converge::Delta {
                 width: delta_width,
                 coarse_kernel,
+                advection,
             },
             !no_precision,
             &out.unwrap_or_else(|| stamped("converge")),

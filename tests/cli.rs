@@ -647,6 +647,7 @@ fn validate_smoke_writes_every_section() {
         "| central |",
         "| off |",
         "The time of comparison",
+        "The whole ladder with central advection",
         "| fig9-phase-pi4 |",
         "<!-- /validate:table4 -->",
         "Machine:",

@@ -308,3 +308,37 @@ fn earlier_comparison_times_match_ladders_that_end_there() {
         assert!(e.contains(says), "{at:?}: {e}");
     }
 }
+
+/// `--advection`: every rung runs in the form asked for, the rows and the
+/// report say so, and the result differs from the upwind ladder's.
+#[test]
+fn a_ladder_runs_every_rung_in_the_advection_form_asked_for() {
+    use ibrod::fluid::Advection;
+    let ladder = |advection| {
+        run_ladder(
+            &[16, 32],
+            0.2,
+            &[BackendKind::Cpu],
+            &GpuOptions::default(),
+            Delta {
+                advection,
+                ..Delta::width(REDUCED_DELTA_WIDTH)
+            },
+            false,
+        )
+        .unwrap()
+    };
+    let central = ladder(Advection::Central);
+    let up = ladder(Advection::Upwind);
+    assert!(
+        central
+            .rows
+            .iter()
+            .all(|r| r.advection == Advection::Central)
+    );
+    assert!(up.rows.iter().all(|r| r.advection == Advection::Upwind));
+    let text = ibrod::studies::converge::report_text(&central);
+    assert!(text.contains("advection: central"), "{text}");
+    assert!(!ibrod::studies::converge::report_text(&up).contains("advection:"));
+    assert_ne!(central.rows[0].l2_to_next, up.rows[0].l2_to_next);
+}

@@ -7,7 +7,7 @@
 
 use crate::fluid::VectorField;
 use crate::fluid::delta::KernelShape;
-use crate::fluid::{BackendKind, GpuOptions, Precision};
+use crate::fluid::{Advection, BackendKind, GpuOptions, Precision};
 use crate::run::{Schedule, Session};
 use crate::scene::{Scene, steps_for};
 use anyhow::{Context, Result, bail};
@@ -99,12 +99,15 @@ pub fn rung_scene(n: usize, end: f64, delta_width: Option<f64>) -> Result<Scene>
     Ok(scene)
 }
 
-/// The δ of a ladder: one physical width for every rung (None: the scenes'
-/// h₆₄), and φ on the rungs where c = h/2 (where the 4-point φ breaks (38)).
+/// What a ladder changes in its rung scenes: the δ, one physical width for
+/// every rung (None: the scenes' h₆₄) and φ on the rungs where c = h/2
+/// (where the 4-point φ breaks (38)); and the advection form of every rung
+/// (the paper's upwind by default).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Delta {
     pub width: Option<f64>,
     pub coarse_kernel: KernelShape,
+    pub advection: Advection,
 }
 
 impl Delta {
@@ -127,6 +130,9 @@ pub struct RungRow {
     /// φ of the δ kernel.
     #[serde(default)]
     pub kernel: KernelShape,
+    /// The form of u·∇u.
+    #[serde(default, skip_serializing_if = "Advection::is_upwind")]
+    pub advection: Advection,
     pub backend: String,
     pub precision: Precision,
     pub steps: u64,
@@ -321,6 +327,7 @@ pub fn run_rung_at(
         delta_width: c,
         delta_over_h: c / h,
         kernel: scene.domain.delta_kernel,
+        advection: scene.fluid.advection,
         backend: name,
         precision,
         steps,
@@ -375,6 +382,7 @@ pub fn run_ladder_at(
     let Delta {
         width: delta_width,
         coarse_kernel,
+        advection,
     } = delta;
     if let Some(&n) = rungs.iter().find(|n| !RUNGS.contains(n)) {
         bail!(
@@ -425,6 +433,7 @@ pub fn run_ladder_at(
             if (c / h - 0.5).abs() < 1e-9 {
                 s.domain.delta_kernel = coarse_kernel;
             }
+            s.fluid.advection = advection;
             s
         })
         .collect();
@@ -585,6 +594,14 @@ pub fn report_text(r: &Report) -> String {
         "convergence study to t = {} s (domain L = {})",
         r.end, r.length
     );
+    if let Some(a) = r
+        .rows
+        .first()
+        .map(|row| row.advection)
+        .filter(|a| !a.is_upwind())
+    {
+        let _ = writeln!(o, "advection: {} (not the paper's upwind)", a.name());
+    }
     let _ = writeln!(
         o,
         "{:>5} {:>6} {:>9} {:>9} {:>5} {:>10} {:>7} {:>9} {:>9} {:>9} {:>11} {:>11} {:>11}  backend",

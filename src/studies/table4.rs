@@ -50,9 +50,15 @@ impl Budget {
     }
 }
 
-/// A saved ladder of these rungs, end, earlier times and coarse kernel, if
-/// there is one.
-fn saved(dir: &Path, b: &Budget, kernel: KernelShape, at: &[f64]) -> Option<Report> {
+/// A saved ladder of these rungs, end, earlier times, coarse kernel and
+/// advection form, if there is one.
+fn saved(
+    dir: &Path,
+    b: &Budget,
+    kernel: KernelShape,
+    advection: Advection,
+    at: &[f64],
+) -> Option<Report> {
     let text = std::fs::read_to_string(dir.join("converge.json")).ok()?;
     let r: Report = serde_json::from_str(&text).ok()?;
     let rungs: Vec<usize> = r.rows.iter().map(|row| row.cells).collect();
@@ -62,8 +68,17 @@ fn saved(dir: &Path, b: &Budget, kernel: KernelShape, at: &[f64]) -> Option<Repo
         .delta_width
         .is_none_or(|c| (coarse.delta_width - c).abs() < 1e-12);
     let times: Vec<f64> = r.earlier.iter().map(|c| c.time).collect();
-    let same = r.end == b.end && rungs == b.rungs && times == at;
+    let same = r.end == b.end && rungs == b.rungs && times == at && coarse.advection == advection;
     (same && width_ok && (!half || coarse.kernel == kernel)).then_some(r)
+}
+
+/// The ladder's directory under `work`: by coarse kernel, and by advection
+/// form where it is not the paper's.
+fn ladder_dir(work: &Path, kernel: KernelShape, advection: Advection) -> std::path::PathBuf {
+    match advection {
+        Advection::Upwind => work.join(format!("table4-{}", kernel.name())),
+        a => work.join(format!("table4-{}-{}", kernel.name(), a.name())),
+    }
 }
 
 fn ladder(
@@ -71,11 +86,11 @@ fn ladder(
     work: &Path,
     kind: BackendKind,
     gpu: &GpuOptions,
-    kernel: KernelShape,
+    (kernel, advection): (KernelShape, Advection),
     at: &[f64],
 ) -> Result<Report> {
-    let dir = work.join(format!("table4-{}", kernel.name()));
-    if let Some(r) = saved(&dir, b, kernel, at) {
+    let dir = ladder_dir(work, kernel, advection);
+    if let Some(r) = saved(&dir, b, kernel, advection, at) {
         println!("validate: reusing the ladder in {}", dir.display());
         return Ok(r);
     }
@@ -83,14 +98,16 @@ fn ladder(
         std::fs::remove_dir_all(&dir).with_context(|| format!("cannot clear {}", dir.display()))?;
     }
     println!(
-        "validate: ladder {:?} to t = {} s, {} φ at c = h/2",
+        "validate: ladder {:?} to t = {} s, {} φ at c = h/2, {} advection",
         b.rungs,
         b.end,
-        kernel.name()
+        kernel.name(),
+        advection.name()
     );
     let delta = converge::Delta {
         width: b.delta_width,
         coarse_kernel: kernel,
+        advection,
     };
     let times = converge::Times { end: b.end, at };
     converge::run(&b.rungs, times, &[kind], gpu, delta, false, &dir)
@@ -254,8 +271,32 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
     let dt_rows = time_step_rows(b, work, kind, gpu)?;
     let adv_rows = advection_rows(b, work, kind, gpu)?;
     // Only the paper's kernel is compared at earlier times too.
-    let four = ladder(b, work, kind, gpu, KernelShape::FourPoint, &b.at)?;
-    let hat = ladder(b, work, kind, gpu, KernelShape::Hat, &[])?;
+    let four = ladder(
+        b,
+        work,
+        kind,
+        gpu,
+        (KernelShape::FourPoint, Advection::Upwind),
+        &b.at,
+    )?;
+    let hat = ladder(
+        b,
+        work,
+        kind,
+        gpu,
+        (KernelShape::Hat, Advection::Upwind),
+        &[],
+    )?;
+    // Whether the upwind form's first-order error is what the finer rungs'
+    // difference is made of: the same ladder with central differences.
+    let central = ladder(
+        b,
+        work,
+        kind,
+        gpu,
+        (KernelShape::FourPoint, Advection::Central),
+        &b.at,
+    )?;
     let mut md = String::new();
     let rungs = b
         .rungs
@@ -349,6 +390,7 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
         );
     }
     advection_table(&mut md, &adv_rows, &four);
+    central_table(&mut md, &four, &central);
     timing_table(&mut md, b, &four);
     let _ = writeln!(
         md,
@@ -437,6 +479,85 @@ fn advection_table(md: &mut String, rows: &[AdvectionRow], four: &Report) {
                 "the upwind form's first-order error is not what the ladder's differences are made of"
             } else {
                 "the upwind form's first-order error is a large part of the ladder's differences"
+            }
+        );
+    }
+}
+
+/// The upwind and central ladders side by side, at the end and at each
+/// earlier time both have.
+fn central_table(md: &mut String, up: &Report, central: &Report) {
+    let (Some(m), true) = (
+        up.rows.first().map(|r| r.cells),
+        up.rows.len() >= 3 && central.rows.len() >= 3,
+    ) else {
+        return;
+    };
+    let (m2, m4) = (2 * m, 4 * m);
+    let _ = writeln!(
+        md,
+        "The whole ladder with central advection (`ibrod converge --advection central`), beside the upwind one. \
+         If the upwind form's first-order error were most of the upwind ladder's differences, the central \
+         ladder's differences would be much smaller.\n\n\
+         | t (s) | ‖u_{m2} − u_{m4}‖ upwind (u / v / w) | ‖u_{m2} − u_{m4}‖ central | central / upwind | ratio m = {m} upwind | ratio m = {m} central |\n|---|---|---|---|---|---|"
+    );
+    let mut at: Vec<(
+        f64,
+        Option<[f64; 3]>,
+        Option<[f64; 3]>,
+        Option<[f64; 3]>,
+        Option<[f64; 3]>,
+    )> = Vec::new();
+    for c in &up.earlier {
+        if let Some(d) = central.earlier.iter().find(|d| d.time == c.time) {
+            at.push((
+                c.time,
+                c.l2_to_next.get(1).copied().flatten(),
+                d.l2_to_next.get(1).copied().flatten(),
+                c.ratios.first().map(|q| q.ratio),
+                d.ratios.first().map(|q| q.ratio),
+            ));
+        }
+    }
+    at.push((
+        up.end,
+        up.rows[1].l2_to_next,
+        central.rows[1].l2_to_next,
+        up.ratios.first().map(|q| q.ratio),
+        central.ratios.first().map(|q| q.ratio),
+    ));
+    let three =
+        |v: Option<[f64; 3]>| v.map_or("–".into(), |v| v.map(|x| format!("{x:.3}")).join(" / "));
+    let mut end_share = None;
+    for (t, a, c, qa, qc) in &at {
+        let share = match (a, c) {
+            (Some(a), Some(c)) => Some(norm3(*c) / norm3(*a)),
+            _ => None,
+        };
+        if *t == up.end {
+            end_share = share;
+        }
+        let _ = writeln!(
+            md,
+            "| {t} | {} | {} | {} | {} | {} |",
+            three(*a),
+            three(*c),
+            share.map_or("–".into(), |s| format!("{s:.2}")),
+            qa.map_or("–".into(), triple),
+            qc.map_or("–".into(), triple)
+        );
+    }
+    if let Some(s) = end_share {
+        let _ = writeln!(
+            md,
+            "\nAt t = {} s the central ladder's ‖u_{m2} − u_{m4}‖ is {s:.2} of the upwind one's: {}\n",
+            up.end,
+            if s < 0.5 {
+                "the upwind form's first-order error is most of the finer rungs' difference. An error of first \
+                 order that dominates gives ratios of 2, the paper's m = 64 ratios; the 256³ rung (GPU) would \
+                 show whether ibrod's m = 64 ratio is that"
+            } else {
+                "the upwind form's first-order error is not what the finer rungs' difference is made of"
             }
         );
     }
@@ -547,11 +668,18 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
         let _ = writeln!(
             md,
             "Onset, the time the writhe first reaches {ONSET_WRITHE}: {a:.1} s on {m}³, {b2:.1} s on {m2}³, {c:.1} s on \
-             {m4}³. The onset moves by {:.1} s from {m}³ to {m2}³ and by {:.1} s from {m2}³ to {m4}³, a ratio of \
-             {:.2} (2 for an onset time converging at first order, 4 at second).\n",
+             {m4}³. The onset moves by {:.1} s from {m}³ to {m2}³ and by {:.1} s from {m2}³ to {m4}³: {}.\n",
             a - b2,
             b2 - c,
-            (a - b2) / (b2 - c)
+            match (a - b2) / (b2 - c) {
+                q if q < 0.0 => format!(
+                    "it is not monotone in h (the {m2}³ ring leaves the circle first), so these rungs are not in \
+                     the asymptotic range of the onset time"
+                ),
+                q => format!(
+                    "a ratio of {q:.2} (2 for an onset converging at first order, 4 at second)"
+                ),
+            }
         );
     } else if onsets.iter().any(Option::is_some) {
         let each = four
