@@ -342,3 +342,47 @@ fn a_ladder_runs_every_rung_in_the_advection_form_asked_for() {
     assert!(!ibrod::studies::converge::report_text(&up).contains("advection:"));
     assert_ne!(central.rows[0].l2_to_next, up.rows[0].l2_to_next);
 }
+
+/// The mechanism behind the m = 32 ratio at t = 40 s (VALIDATION.md, Table
+/// 4), at CI size: the same ring's instability starts later on a coarser
+/// grid, here not at all by 45 s on 16³ (ring radius 4h, c = h/2) while on
+/// 32³ (c = h) it leaves the circle at about 39 s. A one-time difference
+/// between the two is then the finer rung's flow itself, not an error.
+/// Measured: 16³ |Wr| ≤ 8.1e-5 throughout; 32³ Wr reaches 1e-3 at 39 s;
+/// at 45 s ‖u₁₆ − u₃₂‖ / ‖u₃₂‖ = 1.03.
+#[test]
+fn a_coarser_grid_delays_the_instability_so_a_one_time_difference_is_no_error() {
+    let r = run_ladder(
+        &[16, 32],
+        45.0,
+        &[BackendKind::Cpu],
+        &GpuOptions::default(),
+        Delta::width(REDUCED_DELTA_WIDTH),
+        false,
+    )
+    .unwrap();
+    let most = |k: usize| {
+        r.rows[k]
+            .motion
+            .iter()
+            .map(|m| m.writhe.abs())
+            .fold(0.0, f64::max)
+    };
+    let onset = r.rows[1]
+        .motion
+        .iter()
+        .find(|m| m.writhe.abs() >= 1e-3)
+        .map(|m| m.time);
+    let (d, u) = (r.rows[0].l2_to_next.unwrap(), r.rows[1].norm.unwrap());
+    let rel = (d.iter().map(|x| x * x).sum::<f64>() / u.iter().map(|x| x * x).sum::<f64>()).sqrt();
+    eprintln!(
+        "16³ max |Wr| {:.1e}, 32³ onset {onset:?}, ‖u16 − u32‖/‖u32‖ {rel:.3}",
+        most(0)
+    );
+    assert!(most(0) < 1e-4, "16³ left the circle: |Wr| {}", most(0));
+    assert!(
+        onset.is_some_and(|t| t > 30.0 && t < 45.0),
+        "32³ onset {onset:?}"
+    );
+    assert!(rel > 0.9, "‖u16 − u32‖/‖u32‖ = {rel}");
+}
