@@ -1,9 +1,12 @@
 //! `ibrod validate --section table4`: the paper's convergence ladder at its
 //! own comparison time (32³/64³/128³ to t = 40 s), once with the 4-point φ
-//! scaled to c = h/2 on the 32³ rung (where (37)-(38) fail) and once with the
-//! hat there (which keeps them), beside Table 4's ratios. A ladder whose
-//! converge.json is already in the work directory, for the same rungs, time
-//! and kernel, is reused (each takes about 25 min on 2 cores).
+//! scaled to c = h/2 on the 32³ rung (where (37)-(38) fail), once with the
+//! hat there (which keeps them) and once with central advection, beside
+//! Table 4's ratios; the 4-point ladder is compared at earlier times too. Rows
+//! of minutes rerun the first two rungs with one choice changed (Δt halved,
+//! the advection form). A ladder whose converge.json is already in the work
+//! directory, for the same rungs, times, kernel and advection, is reused (each
+//! takes about 50 min on 2 cores).
 
 use crate::fluid::delta::KernelShape;
 use crate::fluid::{Advection, BackendKind, GpuOptions};
@@ -501,35 +504,36 @@ fn central_table(md: &mut String, up: &Report, central: &Report) {
          ladder's differences would be much smaller.\n\n\
          | t (s) | ‖u_{m2} − u_{m4}‖ upwind (u / v / w) | ‖u_{m2} − u_{m4}‖ central | central / upwind | ratio m = {m} upwind | ratio m = {m} central |\n|---|---|---|---|---|---|"
     );
-    let mut at: Vec<(
-        f64,
-        Option<[f64; 3]>,
-        Option<[f64; 3]>,
-        Option<[f64; 3]>,
-        Option<[f64; 3]>,
-    )> = Vec::new();
+    // (t, ‖u_2m − u_4m‖ upwind, central, ratio m upwind, central)
+    type Pair = (Option<[f64; 3]>, Option<[f64; 3]>);
+    let mut at: Vec<(f64, Pair, Pair)> = Vec::new();
     for c in &up.earlier {
         if let Some(d) = central.earlier.iter().find(|d| d.time == c.time) {
             at.push((
                 c.time,
-                c.l2_to_next.get(1).copied().flatten(),
-                d.l2_to_next.get(1).copied().flatten(),
-                c.ratios.first().map(|q| q.ratio),
-                d.ratios.first().map(|q| q.ratio),
+                (
+                    c.l2_to_next.get(1).copied().flatten(),
+                    d.l2_to_next.get(1).copied().flatten(),
+                ),
+                (
+                    c.ratios.first().map(|q| q.ratio),
+                    d.ratios.first().map(|q| q.ratio),
+                ),
             ));
         }
     }
     at.push((
         up.end,
-        up.rows[1].l2_to_next,
-        central.rows[1].l2_to_next,
-        up.ratios.first().map(|q| q.ratio),
-        central.ratios.first().map(|q| q.ratio),
+        (up.rows[1].l2_to_next, central.rows[1].l2_to_next),
+        (
+            up.ratios.first().map(|q| q.ratio),
+            central.ratios.first().map(|q| q.ratio),
+        ),
     ));
     let three =
-        |v: Option<[f64; 3]>| v.map_or("–".into(), |v| v.map(|x| format!("{x:.3}")).join(" / "));
+        |v: Option<[f64; 3]>| v.map_or("–".into(), |v| v.map(|x| format!("{x:.2e}")).join(" / "));
     let mut end_share = None;
-    for (t, a, c, qa, qc) in &at {
+    for (t, (a, c), (qa, qc)) in &at {
         let share = match (a, c) {
             (Some(a), Some(c)) => Some(norm3(*c) / norm3(*a)),
             _ => None,
@@ -550,7 +554,7 @@ fn central_table(md: &mut String, up: &Report, central: &Report) {
     if let Some(s) = end_share {
         let _ = writeln!(
             md,
-            "\nAt t = {} s the central ladder's ‖u_{m2} − u_{m4}‖ is {s:.2} of the upwind one's: {}\n",
+            "\nAt t = {} s the central ladder's ‖u_{m2} − u_{m4}‖ is {s:.2} of the upwind one's: {}.\n",
             up.end,
             if s < 0.5 {
                 "the upwind form's first-order error is most of the finer rungs' difference. An error of first \
