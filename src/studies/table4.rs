@@ -404,6 +404,7 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
     for (name, r) in [
         ("4-point φ scaled to c = h/2", &four),
         ("hat at c = h/2", &hat),
+        ("central advection, 4-point φ scaled to c = h/2", &central),
     ] {
         let _ = writeln!(md, "{name}:\n\n```\n{}```\n", converge::report_text(r));
     }
