@@ -564,3 +564,26 @@ fn fig9_crossing_is_fig9_with_the_perturbation_turned_by_a_quarter_pi() {
     want.name = got.name.clone();
     assert_eq!(got.resolved(), want.resolved());
 }
+
+/// `perturbation_phase` is kept through the record and must be a finite
+/// number; it belongs to twisted rings only.
+#[test]
+fn perturbation_phase_is_read_and_bad_values_named() {
+    let q = quick();
+    let text = with(&q, "perturbation", "0.1\nperturbation_phase = 0.5");
+    let s = Scene::from_toml(&text, "phase.toml").unwrap();
+    assert_eq!(s.rod[0].perturbation_phase, Some(0.5));
+    let json = serde_json::to_string(&s).unwrap();
+    assert!(json.contains("\"perturbation_phase\":0.5"), "{json}");
+    for (value, says) in [("nan", "finite angle"), ("\"a\"", "must be a number")] {
+        let e = error_of(&with(
+            &q,
+            "perturbation",
+            &format!("0.1\nperturbation_phase = {value}"),
+        ));
+        assert!(
+            e.contains("perturbation_phase") && e.contains(says),
+            "{value}: {e}"
+        );
+    }
+}

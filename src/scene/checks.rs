@@ -398,6 +398,15 @@ fn validate_rod(p: &mut Problems, key: &str, r: &RodSpec, box_len: f64, h: f64) 
                     format!("{key}.perturbation = {}: must be a finite number", num(eps)),
                 );
             }
+            if let Some(phase) = r.perturbation_phase.filter(|v| !v.is_finite()) {
+                p.push(
+                    &[&k("perturbation_phase")],
+                    format!(
+                        "{key}.perturbation_phase = {}: must be a finite angle in radians",
+                        num(phase)
+                    ),
+                );
+            }
         }
         Shape::Straight => {
             positive(p, &k("length"), r.length.unwrap_or(f64::NAN));
