@@ -70,6 +70,17 @@ pub fn l2_common(
     Ok(out)
 }
 
+/// Per component, the discrete L² norm sqrt(Σ |u|² h³) of a field on its
+/// own N³ grid (N from the field's length): the size a difference from
+/// [`l2_common`] is read against.
+pub fn l2_norm(u: &VectorField, length: f64) -> [f64; 3] {
+    let n = (u.c[0].len() as f64).cbrt().round();
+    let h = length / n;
+    let h3 = h * h * h; // as in l2_common, so the two agree to the bit
+    u.c.each_ref()
+        .map(|c| (c.iter().map(|x| x * x).sum::<f64>() * h3).sqrt())
+}
+
 /// The scene of one rung: `converge-N`, or for N = 16 one derived from
 /// `converge-32` (50 points, Δt = 0.02). `delta_width` overrides the scene's
 /// physical δ width.
@@ -189,7 +200,8 @@ impl RungRow {
     }
 }
 
-fn norm3(d: [f64; 3]) -> f64 {
+/// The three components' norms combined: sqrt(u² + v² + w²).
+pub fn norm3(d: [f64; 3]) -> f64 {
     (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
@@ -296,7 +308,6 @@ pub fn run_rung_at(
     stops.sort_unstable();
     stops.dedup();
     let length = scene.domain.length;
-    let zero = VectorField::zeros(&scene.grid());
     let mut fields = Vec::new();
     let mut motion = Vec::new();
     let t0 = Instant::now();
@@ -336,7 +347,7 @@ pub fn run_rung_at(
         ms_per_step: wall * 1e3 / steps.max(1) as f64,
         sim_s_per_wall_s: sim.time() / wall,
         l2_to_next: None,
-        norm: Some(l2_common(u, n, &zero, n, length)?),
+        norm: Some(l2_norm(u, length)),
         motion,
     };
     Ok((row, fields))
@@ -461,9 +472,7 @@ pub fn run_ladder_at(
             let (row, fields) = run_rung_at(scene, kind, gpu, at)?;
             let (u, before) = fields.split_last().expect("the end's field");
             for (c, f) in earlier.iter_mut().zip(before) {
-                let zero = VectorField::zeros(&scene.grid());
-                c.norms
-                    .push(Some(l2_common(f, row.cells, &zero, row.cells, length)?));
+                c.norms.push(Some(l2_norm(f, length)));
                 c.l2_to_next.push(None);
             }
             if let Some(p) = prev.take() {
@@ -532,8 +541,7 @@ pub fn run_ladder_at(
         if let (Some((_, i64r, u64f)), Some((_, i32r, u32f))) = (f64_run, f32_run) {
             let n = rows[*i64r].cells;
             let l2 = l2_common(u32f, n, u64f, n, length)?;
-            let zero = VectorField::zeros(&scenes[0].grid());
-            let size = l2_common(u64f, n, &zero, n, length)?;
+            let size = l2_norm(u64f, length);
             precision_row = Some(PrecisionRow {
                 cells: n,
                 f64_backend: rows[*i64r].backend.clone(),

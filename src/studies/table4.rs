@@ -10,7 +10,7 @@
 
 use crate::fluid::delta::KernelShape;
 use crate::fluid::{Advection, BackendKind, GpuOptions};
-use crate::studies::converge::{self, Report};
+use crate::studies::converge::{self, Report, norm3};
 use crate::studies::open_rods::Section;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -759,8 +759,4 @@ fn onset(row: &converge::RungRow) -> Option<f64> {
         (ONSET_WRITHE - wa) / (wb - wa)
     };
     Some(a.time + f * (b.time - a.time))
-}
-
-fn norm3(d: [f64; 3]) -> f64 {
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
