@@ -45,14 +45,7 @@ fn main() {
         "points", "twist", "writhe", "min_distance", "O(l²) min_dist"
     );
     for l in sizes {
-        let ring = TwistedRing {
-            radius: 2.5,
-            points: l,
-            twists: 5,
-            perturbation: 0.1,
-            perturbation_phase: 0.0,
-            center: glam::DVec3::splat(5.0),
-        };
+        let ring = TwistedRing::paper(2.5, l, 5, 0.1, glam::DVec3::splat(5.0));
         let rod = ring.build(Material::isotropic(0.3, 0.2, 54.0, 54.0));
         let reps = if l <= 20_000 { 5 } else { 1 };
         let (tw, _) = time(20, || twist(&rod));

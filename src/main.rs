@@ -151,6 +151,10 @@ enum Command {
         /// The form of u·∇u on every rung (the paper's is upwind, first order in h).
         #[arg(long, value_enum, default_value = "upwind")]
         advection: ibrod::fluid::Advection,
+        /// Lift every rung's ring out of its plane by A sin(2s/r0), cm: a seed of the figure-eight mode larger
+        /// than the discretisation's own, so the rungs leave the circle together (the paper's ring has none).
+        #[arg(long)]
+        bend_perturbation: Option<f64>,
         /// Skip the f32 GPU against f64 CPU comparison on the coarsest rung.
         #[arg(long)]
         no_precision: bool,
@@ -338,6 +342,7 @@ fn main() -> ExitCode {
             delta_width,
             coarse_kernel,
             advection,
+            bend_perturbation,
             no_precision,
             out,
         } => ibrod::studies::converge::run(
@@ -349,6 +354,7 @@ fn main() -> ExitCode {
                 width: delta_width,
                 coarse_kernel,
                 advection,
+                bend_perturbation,
             },
             !no_precision,
             &out.unwrap_or_else(|| stamped("converge")),

@@ -126,6 +126,16 @@ pub struct RodSpec {
     /// θ₀ of ε sin(s/r0 − θ₀), rad (twisted ring; 0, the paper's, when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub perturbation_phase: Option<f64>,
+    /// k of ε sin(k s/r0 − θ₀) (twisted ring; 1, the paper's, when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perturbation_mode: Option<usize>,
+    /// A of the out-of-plane lift A sin(k_b s/r0), cm (twisted ring; 0,
+    /// the paper's, when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bend_perturbation: Option<f64>,
+    /// k_b of the lift (twisted ring; 2 when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bend_perturbation_mode: Option<usize>,
     /// a = a1 = a2, dyne·cm².
     pub bend_modulus: f64,
     /// a3, dyne·cm².
@@ -677,6 +687,9 @@ impl Scene {
                 twists: r.twists.unwrap_or(0.0) as i32,
                 perturbation: r.perturbation.unwrap_or(0.0),
                 perturbation_phase: r.perturbation_phase.unwrap_or(0.0),
+                perturbation_mode: r.perturbation_mode.unwrap_or(1),
+                bend_perturbation: r.bend_perturbation.unwrap_or(0.0),
+                bend_mode: r.bend_perturbation_mode.unwrap_or(2),
                 center,
             }
             .build(m),
@@ -759,9 +772,16 @@ impl Scene {
         for (i, r) in self.resolved().rod.iter().enumerate() {
             let c = r.delta_width.unwrap_or(h);
             if (c / h - 0.5).abs() < 1e-9 {
+                let moments = if self.domain.delta_kernel == crate::fluid::delta::KernelShape::Hat {
+                    ""
+                } else {
+                    "; the 4-point φ there also breaks the moment identities (37)-(38), so total force and \
+                     torque are transferred only approximately"
+                };
                 w.push(format!(
-                    "rod[{i}].delta_width = h/2: the 2-point δ does not satisfy the moment identities (37)-(38), \
-                     so total force and torque are transferred only approximately"
+                    "rod[{i}].delta_width = h/2: a δ two nodes wide is not translation invariant, so the rod's \
+                     drag changes with where it sits on the lattice (about 2× for rotation between a node and \
+                     midway); use delta_width ≥ h for results that do not depend on the rod's placement{moments}"
                 ));
             }
             let ds = r.ds();

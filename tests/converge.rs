@@ -386,3 +386,41 @@ fn a_coarser_grid_delays_the_instability_so_a_one_time_difference_is_no_error() 
     );
     assert!(rel > 0.9, "‖u16 − u32‖/‖u32‖ = {rel}");
 }
+
+/// `--bend-perturbation`: every rung's ring is lifted, the rows and the
+/// report say so, the result differs from the flat ring's, and a lift that
+/// is not a finite number is refused with the option's name.
+#[test]
+fn a_ladder_seeds_every_rungs_ring_when_asked() {
+    let ladder = |bend_perturbation| {
+        run_ladder(
+            &[16, 32],
+            0.1,
+            &[BackendKind::Cpu],
+            &GpuOptions::default(),
+            Delta {
+                bend_perturbation,
+                ..Delta::width(REDUCED_DELTA_WIDTH)
+            },
+            false,
+        )
+    };
+    let seeded = ladder(Some(0.01)).unwrap();
+    let flat = ladder(None).unwrap();
+    assert!(
+        seeded
+            .rows
+            .iter()
+            .all(|r| r.bend_perturbation == Some(0.01))
+    );
+    assert!(flat.rows.iter().all(|r| r.bend_perturbation.is_none()));
+    let text = ibrod::studies::converge::report_text(&seeded);
+    assert!(text.contains("seed: every ring lifted by 0.01"), "{text}");
+    assert!(!ibrod::studies::converge::report_text(&flat).contains("seed:"));
+    assert_ne!(seeded.rows[0].l2_to_next, flat.rows[0].l2_to_next);
+    let e = ladder(Some(f64::NAN)).unwrap_err().to_string();
+    assert!(
+        e.contains("--bend-perturbation") && e.contains("finite"),
+        "{e}"
+    );
+}

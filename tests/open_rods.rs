@@ -26,6 +26,7 @@ fn small_rod(offset: [f64; 2]) -> DragSetup {
         points: 17,
         offset,
         viscosity: 1.0,
+        kernel: Default::default(),
     }
 }
 
@@ -76,6 +77,7 @@ fn twist_relaxes_at_the_rate_of_the_rods_own_steady_mobility() {
         points: r.points,
         offset: [0.0, 0.0],
         viscosity: scene.fluid.viscosity,
+        kernel: Default::default(),
     };
     let m = rotational_mobility(&setup).unwrap();
     let times: Vec<f64> = decay.samples.iter().skip(1).map(|s| s.0).collect();

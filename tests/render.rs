@@ -178,15 +178,8 @@ fn twisted_ring_of_the_crate_renders_at_its_equilibrium_radius() {
     }
     let ctx = ctx();
     let mut r = Renderer::new(&ctx, W, H).unwrap();
-    let rod = ibrod::rod::TwistedRing {
-        radius: RING_RADIUS,
-        points: 100,
-        twists: 3,
-        perturbation: 0.0,
-        perturbation_phase: 0.0,
-        center: DVec3::splat(0.5 * L),
-    }
-    .build(ibrod::rod::Material::isotropic(0.3, 0.2, 54.0, 54.0));
+    let rod = ibrod::rod::TwistedRing::paper(RING_RADIUS, 100, 3, 0.0, DVec3::splat(0.5 * L))
+        .build(ibrod::rod::Material::isotropic(0.3, 0.2, 54.0, 54.0));
     // (18): the equilibrium radius is r0 cos β, slightly under r0.
     let r1 = (rod.x[0] - DVec3::splat(0.5 * L)).length();
     let img = r.render(&Frame::new(L, 0.0).with_rod(&rod)).unwrap();

@@ -19,14 +19,7 @@ fn table2() -> Material {
 }
 
 fn ring(l: usize, p: i32, eps: f64) -> TwistedRing {
-    TwistedRing {
-        radius: 2.5,
-        points: l,
-        twists: p,
-        perturbation: eps,
-        perturbation_phase: 0.0,
-        center: DVec3::new(1.0, -2.0, 0.5),
-    }
+    TwistedRing::paper(2.5, l, p, eps, DVec3::new(1.0, -2.0, 0.5))
 }
 
 fn max_norm(v: &[DVec3]) -> f64 {
@@ -1048,4 +1041,64 @@ fn perturbation_phase_turns_the_perturbation_along_the_ring() {
     // The perturbation is really there: the unperturbed ring has less energy.
     let flat = ring(l, 2, 0.0).build(m).elastic_energy();
     assert!(e0 > flat * (1.0 + 1e-6), "{e0} {flat}");
+}
+
+/// `perturbation_mode` k puts k waves of ε sin(k s/r0 − θ₀) on the triads;
+/// `bend_perturbation` A lifts the centreline by A sin(k_b s/r0) and turns
+/// the triads with it, so D³ keeps its angle to the centreline.
+#[test]
+fn the_twist_wave_takes_a_wavenumber_and_the_lift_bends_the_centreline() {
+    let m = Material::isotropic(0.3, 0.3, 54.0, 54.0);
+    let l = 120;
+    let base = TwistedRing {
+        perturbation: 0.3,
+        ..ring(l, 3, 0.0)
+    };
+    let flat = TwistedRing {
+        perturbation: 0.0,
+        ..base
+    }
+    .build(m);
+    // k = 2: the twist angle against the unperturbed triad is ε sin(2θ).
+    let two = TwistedRing {
+        perturbation_mode: 2,
+        ..base
+    }
+    .build(m);
+    for k in [7, 15, 40, 101] {
+        let th = 2.0 * std::f64::consts::PI * k as f64 / l as f64;
+        let got = flat.triad[k].x_axis.angle_between(two.triad[k].x_axis);
+        let want = (0.3 * (2.0 * th).sin()).abs();
+        assert!((got - want).abs() < 1e-9, "point {k}: {got} against {want}");
+    }
+    // The lift: z = A sin(2θ), the triads orthonormal and turned with the tangent.
+    let a = 0.05;
+    let lifted = TwistedRing {
+        bend_perturbation: a,
+        ..base
+    }
+    .build(m);
+    let c = base.center;
+    for k in 0..l {
+        let th = 2.0 * std::f64::consts::PI * k as f64 / l as f64;
+        let z = lifted.x[k].z - c.z;
+        assert!(
+            (z - a * (2.0 * th).sin()).abs() < 1e-12,
+            "point {k}: z = {z}"
+        );
+        let t = lifted.triad[k];
+        assert!((t.determinant() - 1.0).abs() < 1e-12);
+        assert!((t.transpose() * t - glam::DMat3::IDENTITY).abs_diff_eq(glam::DMat3::ZERO, 1e-12));
+        // D³ against the centreline's direction there (central difference):
+        // the same angle as on the flat ring, to the difference's O(Δs²).
+        let tangent = |r: &ibrod::rod::Rod| (r.x[(k + 1) % l] - r.x[(k + l - 1) % l]).normalize();
+        let tilt = t.z_axis.angle_between(tangent(&lifted));
+        let flat_tilt = flat.triad[k].z_axis.angle_between(tangent(&flat));
+        assert!(
+            (tilt - flat_tilt).abs() < 1e-4,
+            "point {k}: {tilt} against {flat_tilt}"
+        );
+    }
+    // A lift of k_b = 2 bends the ring: it stores elastic energy the flat ring does not.
+    assert!(lifted.elastic_energy() > 1.001 * flat.elastic_energy());
 }

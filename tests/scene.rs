@@ -587,3 +587,41 @@ fn perturbation_phase_is_read_and_bad_values_named() {
         );
     }
 }
+
+/// `perturbation_mode` (k of the twist wave, ≥ 1) and `bend_perturbation`
+/// with `bend_perturbation_mode` (the lift A sin(k_b s/r0), k_b ≥ 2) are
+/// kept through the record; bad values are named with what to write.
+#[test]
+fn the_perturbation_wavenumber_and_the_lift_are_read_and_bad_values_named() {
+    let q = quick();
+    let text = with(
+        &q,
+        "perturbation",
+        "0.1\nperturbation_mode = 2\nbend_perturbation = 0.01\nbend_perturbation_mode = 3",
+    );
+    let s = Scene::from_toml(&text, "seed.toml").unwrap();
+    assert_eq!(s.rod[0].perturbation_mode, Some(2));
+    assert_eq!(s.rod[0].bend_perturbation, Some(0.01));
+    assert_eq!(s.rod[0].bend_perturbation_mode, Some(3));
+    let json = serde_json::to_string(&s).unwrap();
+    assert!(json.contains("\"bend_perturbation\":0.01"), "{json}");
+    let plain = serde_json::to_string(&Scene::from_toml(&q, "quick").unwrap()).unwrap();
+    assert!(!plain.contains("bend_perturbation") && !plain.contains("perturbation_mode"));
+    for (extra, key, says) in [
+        ("perturbation_mode = 0", "perturbation_mode", "≥ 1"),
+        (
+            "perturbation_mode = 1.5",
+            "perturbation_mode",
+            "whole number",
+        ),
+        ("bend_perturbation = nan", "bend_perturbation", "finite"),
+        (
+            "bend_perturbation = 0.01\nbend_perturbation_mode = 1",
+            "bend_perturbation_mode",
+            "k_b ≥ 2",
+        ),
+    ] {
+        let e = error_of(&with(&q, "perturbation", &format!("0.1\n{extra}")));
+        assert!(e.contains(key) && e.contains(says), "{extra}: {e}");
+    }
+}

@@ -15,14 +15,49 @@ pub struct TwistedRing {
     pub twists: i32,
     /// ε of (21)-(22).
     pub perturbation: f64,
-    /// θ₀ in ε sin(s/r0 − θ₀): where along the ring the perturbation peaks,
-    /// 0 in the paper. For a ring with a1 = a2 a phase is the perturbation
-    /// turned about the ring's axis against the fixed points and lattice.
+    /// θ₀ in ε sin(k s/r0 − θ₀): where along the ring the perturbation
+    /// peaks, 0 in the paper. For a ring with a1 = a2 a phase is the
+    /// perturbation turned about the ring's axis against the fixed points
+    /// and lattice.
     pub perturbation_phase: f64,
+    /// k in ε sin(k s/r0 − θ₀), 1 in the paper. The paper's k = 1 twist
+    /// wave drives no writhing mode at first order (the unstable modes of a
+    /// twisted ring have k ≥ 2), so the ring leaves the circle from
+    /// whatever seed the discretisation supplies; k = 2 seeds the
+    /// figure-eight mode itself.
+    pub perturbation_mode: usize,
+    /// A: the centreline lifted out of the ring's plane by A sin(k_b s/r0)
+    /// (0 in the paper). Unlike the twist wave, a lift of k_b ≥ 2 is a
+    /// writhing mode, so it sets how the ring leaves the circle instead of
+    /// the discretisation's seed.
+    pub bend_perturbation: f64,
+    /// k_b of the lift (2: the figure-eight mode).
+    pub bend_mode: usize,
     pub center: DVec3,
 }
 
 impl TwistedRing {
+    /// The paper's ring: ε sin(s/r0) of (21)-(22) with phase 0, no lift.
+    pub fn paper(
+        radius: f64,
+        points: usize,
+        twists: i32,
+        perturbation: f64,
+        center: DVec3,
+    ) -> Self {
+        TwistedRing {
+            radius,
+            points,
+            twists,
+            perturbation,
+            perturbation_phase: 0.0,
+            perturbation_mode: 1,
+            bend_perturbation: 0.0,
+            bend_mode: 2,
+            center,
+        }
+    }
+
     /// sin β of (19): -a3 p / (b r0² + a3 - a).
     pub fn sin_beta(&self, m: &Material) -> f64 {
         let r0 = self.radius;
@@ -49,7 +84,8 @@ impl TwistedRing {
         self.beta(m).is_finite() && self.points >= 3 && self.radius > 0.0
     }
 
-    /// The ring (13)-(17) with φ = p s/r0 + ε sin(s/r0) of (21)-(22).
+    /// The ring (13)-(17) with φ = p s/r0 + ε sin(k s/r0 − θ₀) of (21)-(22)
+    /// (the paper's k = 1, θ₀ = 0), lifted by A sin(k_b s/r0) when A ≠ 0.
     ///
     /// Precondition: [`TwistedRing::is_buildable`]; otherwise positions and
     /// triads are NaN (β is NaN), which the caller must have ruled out.
@@ -71,14 +107,28 @@ impl TwistedRing {
             let (st, ct) = th.sin_cos();
             let rhat = DVec3::new(ct, st, 0.0); // (10)
             let that = DVec3::new(-st, ct, 0.0); // (11)
-            x.push(self.center + r1 * rhat); // (13)
+            let wave = self.perturbation_mode as f64;
             let d3 = cb * that + sb * z; // (14)
             let e = -sb * that + cb * z; // (15)
-            let phi = p * th + self.perturbation * (th - self.perturbation_phase).sin(); // (21)-(22)
+            let phi = p * th + self.perturbation * (wave * th - self.perturbation_phase).sin(); // (21)-(22)
             let (sp, cp) = phi.sin_cos();
             let d1 = cp * e + sp * rhat; // (16)
             let d2 = -sp * e + cp * rhat; // (17)
-            triad.push(DMat3::from_cols(d1, d2, d3));
+            let mut frame = DMat3::from_cols(d1, d2, d3);
+            let mut at = self.center + r1 * rhat; // (13)
+            if self.bend_perturbation != 0.0 {
+                // The lift tilts the centreline by dz/ds; the triad turns
+                // with it (the smallest rotation), keeping the shear angle β
+                // of (14).
+                let kb = self.bend_mode as f64;
+                let a = self.bend_perturbation;
+                at += a * (kb * th).sin() * z;
+                let slope = a * kb / r1 * (kb * th).cos();
+                let tilt = glam::DQuat::from_rotation_arc(that, (that + slope * z).normalize());
+                frame = DMat3::from_quat(tilt) * frame;
+            }
+            x.push(at);
+            triad.push(frame);
         }
         Rod::closed(x, triad, ds, m)
     }

@@ -236,6 +236,7 @@ impl Scene {
             for (key, v) in [
                 ("perturbation", r.perturbation),
                 ("perturbation_phase", r.perturbation_phase),
+                ("bend_perturbation", r.bend_perturbation),
                 ("pitch", r.pitch),
                 ("twists", r.twists),
                 ("intrinsic_twist", r.intrinsic_twist),
@@ -404,6 +405,34 @@ fn validate_rod(p: &mut Problems, key: &str, r: &RodSpec, box_len: f64, h: f64) 
                     format!(
                         "{key}.perturbation_phase = {}: must be a finite angle in radians",
                         num(phase)
+                    ),
+                );
+            }
+            if r.perturbation_mode == Some(0) {
+                p.push(
+                    &[&k("perturbation_mode")],
+                    format!(
+                        "{key}.perturbation_mode = 0: the wavenumber k of ε sin(k s/r0 − θ₀) must be a whole \
+                         number ≥ 1 (1 is the paper's; leave it out for that)"
+                    ),
+                );
+            }
+            if let Some(a) = r.bend_perturbation.filter(|v| !v.is_finite()) {
+                p.push(
+                    &[&k("bend_perturbation")],
+                    format!(
+                        "{key}.bend_perturbation = {}: must be a finite lift in cm (e.g. 0.01; 0 or absent for \
+                         the paper's flat ring)",
+                        num(a)
+                    ),
+                );
+            }
+            if let Some(kb) = r.bend_perturbation_mode.filter(|&kb| kb < 2) {
+                p.push(
+                    &[&k("bend_perturbation_mode")],
+                    format!(
+                        "{key}.bend_perturbation_mode = {kb}: the lift A sin(k_b s/r0) must have k_b ≥ 2 (k_b = 1 \
+                         only tilts the ring, k_b = 0 only shifts it); 2 is the figure-eight writhing mode"
                     ),
                 );
             }

@@ -92,7 +92,19 @@ const ROD_KEYS: &[(&str, &str)] = &[
     ("perturbation", "ε of (21)-(22)"),
     (
         "perturbation_phase",
-        "θ₀ in ε sin(s/r0 − θ₀), rad: where the perturbation peaks (default 0)",
+        "θ₀ in ε sin(k s/r0 − θ₀), rad: where the perturbation peaks (default 0)",
+    ),
+    (
+        "perturbation_mode",
+        "k in ε sin(k s/r0 − θ₀): the perturbation's wavenumber around the ring (default 1, the paper's)",
+    ),
+    (
+        "bend_perturbation",
+        "A, cm: lifts the ring out of its plane by A sin(k_b s/r0) (default 0, the paper's)",
+    ),
+    (
+        "bend_perturbation_mode",
+        "k_b of the lift A sin(k_b s/r0) (default 2, the figure-eight writhing mode)",
     ),
     ("bend_modulus", "a, dyne·cm²"),
     ("twist_modulus", "a3, dyne·cm²"),
@@ -143,6 +155,9 @@ fn shape_keys(shape: Shape) -> &'static [&'static str] {
             "twists",
             "perturbation",
             "perturbation_phase",
+            "perturbation_mode",
+            "bend_perturbation",
+            "bend_perturbation_mode",
         ],
         Shape::Straight => &[
             "points",
@@ -643,6 +658,9 @@ impl<'t> Walker<'t> {
             perturbation: opt_f64(self, "perturbation", needs("perturbation"))
                 .or(ring.then_some(f64::NAN)),
             perturbation_phase: opt_f64(self, "perturbation_phase", false),
+            perturbation_mode: self.usize(t, "perturbation_mode", false),
+            bend_perturbation: opt_f64(self, "bend_perturbation", false),
+            bend_perturbation_mode: self.usize(t, "bend_perturbation_mode", false),
             bend_modulus: self.f64(t, "bend_modulus"),
             twist_modulus: self.f64(t, "twist_modulus"),
             shear_modulus: self.f64(t, "shear_modulus"),
@@ -781,6 +799,9 @@ fn placeholder_rod() -> RodSpec {
         twists: Some(0.0),
         perturbation: Some(f64::NAN),
         perturbation_phase: None,
+        perturbation_mode: None,
+        bend_perturbation: None,
+        bend_perturbation_mode: None,
         bend_modulus: f64::NAN,
         twist_modulus: f64::NAN,
         shear_modulus: f64::NAN,

@@ -112,13 +112,16 @@ pub fn rung_scene(n: usize, end: f64, delta_width: Option<f64>) -> Result<Scene>
 
 /// What a ladder changes in its rung scenes: the δ, one physical width for
 /// every rung (None: the scenes' h₆₄) and φ on the rungs where c = h/2
-/// (where the 4-point φ breaks (38)); and the advection form of every rung
-/// (the paper's upwind by default).
+/// (where the 4-point φ breaks (38)); the advection form of every rung
+/// (the paper's upwind by default); and a seed of the writhing mode, the
+/// ring lifted by A sin(2s/r0) (`rod.bend_perturbation`; the paper has
+/// none, so its rungs leave the circle from their discretisations' seeds).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Delta {
     pub width: Option<f64>,
     pub coarse_kernel: KernelShape,
     pub advection: Advection,
+    pub bend_perturbation: Option<f64>,
 }
 
 impl Delta {
@@ -144,6 +147,9 @@ pub struct RungRow {
     /// The form of u·∇u.
     #[serde(default, skip_serializing_if = "Advection::is_upwind")]
     pub advection: Advection,
+    /// A of the seed A sin(2s/r0), cm (None: the paper's ring).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bend_perturbation: Option<f64>,
     pub backend: String,
     pub precision: Precision,
     pub steps: u64,
@@ -175,11 +181,45 @@ pub struct Motion {
 impl RungRow {
     /// The motion sample at time `t`, if one was taken there.
     pub fn motion_at(&self, t: f64) -> Option<Motion> {
-        self.motion
-            .iter()
-            .copied()
-            .find(|m| (m.time - t).abs() <= 1e-9 * t.abs().max(1.0))
+        motion_at(&self.motion, t)
     }
+}
+
+/// The sample of `motion` at time `t`, if one was taken there.
+pub fn motion_at(motion: &[Motion], t: f64) -> Option<Motion> {
+    motion
+        .iter()
+        .copied()
+        .find(|m| (m.time - t).abs() <= 1e-9 * t.abs().max(1.0))
+}
+
+/// The writhe that marks a ring leaving the circle: far above the initial
+/// state's (|Wr| < 1e-4 in the first seconds on every rung) and far below
+/// a coiled ring's (order 1).
+pub const ONSET_WRITHE: f64 = 1e-3;
+
+/// The first time |writhe| reaches [`ONSET_WRITHE`], interpolated in
+/// ln|Wr| between the motion samples (linearly when one is zero).
+pub fn onset(m: &[Motion]) -> Option<f64> {
+    let i = m.iter().position(|x| x.writhe.abs() >= ONSET_WRITHE)?;
+    if i == 0 {
+        return Some(m[0].time);
+    }
+    let (a, b) = (m[i - 1], m[i]);
+    let (wa, wb) = (a.writhe.abs(), b.writhe.abs());
+    let f = if wa > 0.0 {
+        (ONSET_WRITHE / wa).ln() / (wb / wa).ln()
+    } else {
+        (ONSET_WRITHE - wa) / (wb - wa)
+    };
+    Some(a.time + f * (b.time - a.time))
+}
+
+/// The growth rate σ of the flow between `t1` and `t2` from its kinetic
+/// energy (KE ∝ e^(2σt) while the ring is near the circle).
+pub fn growth_rate(m: &[Motion], t1: f64, t2: f64) -> Option<f64> {
+    let (a, z) = (motion_at(m, t1)?, motion_at(m, t2)?);
+    Some((z.kinetic_energy / a.kinetic_energy).ln() / (2.0 * (t2 - t1)))
 }
 
 /// The ladder's differences at one comparison time before the end, in the
@@ -339,6 +379,7 @@ pub fn run_rung_at(
         delta_over_h: c / h,
         kernel: scene.domain.delta_kernel,
         advection: scene.fluid.advection,
+        bend_perturbation: scene.rod[0].bend_perturbation,
         backend: name,
         precision,
         steps,
@@ -394,7 +435,11 @@ pub fn run_ladder_at(
         width: delta_width,
         coarse_kernel,
         advection,
+        bend_perturbation,
     } = delta;
+    if let Some(a) = bend_perturbation.filter(|a| !a.is_finite()) {
+        bail!("--bend-perturbation {a}: must be a finite lift in cm (e.g. 0.01)");
+    }
     if let Some(&n) = rungs.iter().find(|n| !RUNGS.contains(n)) {
         bail!(
             "no convergence rung {n}: the allowed rungs are {}",
@@ -445,6 +490,9 @@ pub fn run_ladder_at(
                 s.domain.delta_kernel = coarse_kernel;
             }
             s.fluid.advection = advection;
+            if bend_perturbation.is_some() {
+                s.rod[0].bend_perturbation = bend_perturbation;
+            }
             s
         })
         .collect();
@@ -609,6 +657,12 @@ pub fn report_text(r: &Report) -> String {
         .filter(|a| !a.is_upwind())
     {
         let _ = writeln!(o, "advection: {} (not the paper's upwind)", a.name());
+    }
+    if let Some(a) = r.rows.first().and_then(|row| row.bend_perturbation) {
+        let _ = writeln!(
+            o,
+            "seed: every ring lifted by {a} sin(2s/r0) cm (rod.bend_perturbation; the paper's ring has none)"
+        );
     }
     let _ = writeln!(
         o,

@@ -210,6 +210,7 @@ pub fn rigid_drag(
         points,
         offset: [0.0, 0.0],
         viscosity,
+        kernel: Default::default(),
     };
     let a = DVec3::X.cross(e);
     let couples = a.length() > 0.5;
@@ -481,6 +482,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<open_rods:
         points,
         offset: [0.0, 0.0],
         viscosity: mu,
+        kernel: Default::default(),
     };
     let zr = open_rods::rotational_drag(&setup)?;
     let rh = hydrodynamic_radius(zr.mid, mu);

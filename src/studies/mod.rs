@@ -8,6 +8,7 @@ pub mod crossings;
 pub mod driven;
 pub mod movie;
 pub mod open_rods;
+pub mod placement;
 pub mod sweep;
 pub mod table4;
 pub mod validate;

@@ -37,6 +37,8 @@ pub struct DragSetup {
     /// (0, 0) lies on grid nodes, (0.5, 0.5) midway between them.
     pub offset: [f64; 2],
     pub viscosity: f64,
+    /// φ of the δ (the paper's 4-point by default).
+    pub kernel: crate::fluid::delta::KernelShape,
 }
 
 impl DragSetup {
@@ -105,7 +107,7 @@ impl DragSetup {
                 torque: n,
                 ds: self.ds,
                 delta_width: self.c,
-                kernel: Default::default(),
+                kernel: self.kernel,
             }],
             &mut out,
         )?;
@@ -694,6 +696,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
                 points,
                 offset,
                 viscosity: mu,
+                kernel: Default::default(),
             };
             let d = rotational_drag(&s)?;
             let rh = hydrodynamic_radius(d.mid, mu);
@@ -747,6 +750,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
         points: tr.points,
         offset: [(x0.y - 0.5 * bx) / h_tw, (x0.z - 0.5 * bx) / h_tw],
         viscosity: tw_scene.fluid.viscosity,
+        kernel: Default::default(),
     };
     let zeta = rotational_drag(&setup)?;
     let a3 = tr.twist_modulus;
@@ -882,6 +886,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
             points,
             offset: [0.5, 0.5],
             viscosity: mu,
+            kernel: Default::default(),
         };
         let t1 = std::time::Instant::now();
         let perp = translational_drag(&s, DVec3::Y)?;

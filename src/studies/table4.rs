@@ -12,6 +12,7 @@ use crate::fluid::delta::KernelShape;
 use crate::fluid::{Advection, BackendKind, GpuOptions};
 use crate::studies::converge::{self, Report, norm3};
 use crate::studies::open_rods::Section;
+use crate::studies::placement::{self, PlacementRow, Variant};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -53,34 +54,47 @@ impl Budget {
     }
 }
 
-/// A saved ladder of these rungs, end, earlier times, coarse kernel and
-/// advection form, if there is one.
-fn saved(
-    dir: &Path,
-    b: &Budget,
-    kernel: KernelShape,
-    advection: Advection,
-    at: &[f64],
-) -> Option<Report> {
+/// A saved ladder of these rungs, end, earlier times and [`converge::Delta`]
+/// (δ width, coarse kernel, advection form, seed), if there is one.
+fn saved(dir: &Path, b: &Budget, delta: &converge::Delta, at: &[f64]) -> Option<Report> {
     let text = std::fs::read_to_string(dir.join("converge.json")).ok()?;
     let r: Report = serde_json::from_str(&text).ok()?;
     let rungs: Vec<usize> = r.rows.iter().map(|row| row.cells).collect();
     let coarse = r.rows.first()?;
     let half = (coarse.delta_over_h - 0.5).abs() < 1e-9;
-    let width_ok = b
-        .delta_width
+    let width_ok = delta
+        .width
         .is_none_or(|c| (coarse.delta_width - c).abs() < 1e-12);
     let times: Vec<f64> = r.earlier.iter().map(|c| c.time).collect();
-    let same = r.end == b.end && rungs == b.rungs && times == at && coarse.advection == advection;
-    (same && width_ok && (!half || coarse.kernel == kernel)).then_some(r)
+    let same = r.end == b.end
+        && rungs == b.rungs
+        && times == at
+        && coarse.advection == delta.advection
+        && coarse.bend_perturbation == delta.bend_perturbation;
+    (same && width_ok && (!half || coarse.kernel == delta.coarse_kernel)).then_some(r)
 }
 
-/// The ladder's directory under `work`: by coarse kernel, and by advection
-/// form where it is not the paper's.
-fn ladder_dir(work: &Path, kernel: KernelShape, advection: Advection) -> std::path::PathBuf {
-    match advection {
-        Advection::Upwind => work.join(format!("table4-{}", kernel.name())),
-        a => work.join(format!("table4-{}-{}", kernel.name(), a.name())),
+/// The ladder's directory under `work`: by coarse kernel, by advection form
+/// where it is not the paper's, and "seeded" for a seeded ring.
+fn ladder_dir(work: &Path, delta: &converge::Delta) -> std::path::PathBuf {
+    let mut name = format!("table4-{}", delta.coarse_kernel.name());
+    if !delta.advection.is_upwind() {
+        name += &format!("-{}", delta.advection.name());
+    }
+    if delta.bend_perturbation.is_some() {
+        name += "-seeded";
+    }
+    work.join(name)
+}
+
+/// The 4-point ladder of the paper's ring with `kernel` on the c = h/2 rung
+/// and `advection` on every rung.
+fn paper_delta(b: &Budget, kernel: KernelShape, advection: Advection) -> converge::Delta {
+    converge::Delta {
+        width: b.delta_width,
+        coarse_kernel: kernel,
+        advection,
+        bend_perturbation: None,
     }
 }
 
@@ -89,11 +103,11 @@ fn ladder(
     work: &Path,
     kind: BackendKind,
     gpu: &GpuOptions,
-    (kernel, advection): (KernelShape, Advection),
+    delta: converge::Delta,
     at: &[f64],
 ) -> Result<Report> {
-    let dir = ladder_dir(work, kernel, advection);
-    if let Some(r) = saved(&dir, b, kernel, advection, at) {
+    let dir = ladder_dir(work, &delta);
+    if let Some(r) = saved(&dir, b, &delta, at) {
         println!("validate: reusing the ladder in {}", dir.display());
         return Ok(r);
     }
@@ -101,17 +115,15 @@ fn ladder(
         std::fs::remove_dir_all(&dir).with_context(|| format!("cannot clear {}", dir.display()))?;
     }
     println!(
-        "validate: ladder {:?} to t = {} s, {} φ at c = h/2, {} advection",
+        "validate: ladder {:?} to t = {} s, {} φ at c = h/2, {} advection{}",
         b.rungs,
         b.end,
-        kernel.name(),
-        advection.name()
+        delta.coarse_kernel.name(),
+        delta.advection.name(),
+        delta
+            .bend_perturbation
+            .map_or(String::new(), |a| format!(", seed {a} cm"))
     );
-    let delta = converge::Delta {
-        width: b.delta_width,
-        coarse_kernel: kernel,
-        advection,
-    };
     let times = converge::Times { end: b.end, at };
     converge::run(&b.rungs, times, &[kind], gpu, delta, false, &dir)
 }
@@ -129,7 +141,7 @@ struct TimeStepRow {
 
 /// Rows saved in `file` when `fits` accepts them, else `compute`d and saved:
 /// each row set takes minutes, and `validate` reruns sections.
-fn cached<T: Serialize + for<'de> Deserialize<'de>>(
+pub(crate) fn cached<T: Serialize + for<'de> Deserialize<'de>>(
     file: &Path,
     fits: impl Fn(&[T]) -> bool,
     compute: impl FnOnce() -> Result<Vec<T>>,
@@ -273,13 +285,15 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
     // The rows of minutes first, so a failure shows before the hour-long ladders.
     let dt_rows = time_step_rows(b, work, kind, gpu)?;
     let adv_rows = advection_rows(b, work, kind, gpu)?;
+    let place = placement_runs(b, work, kind, gpu)?;
+    let drags = placement::rung_drags(&rung_scenes(b, b.delta_width)?)?;
     // Only the paper's kernel is compared at earlier times too.
     let four = ladder(
         b,
         work,
         kind,
         gpu,
-        (KernelShape::FourPoint, Advection::Upwind),
+        paper_delta(b, KernelShape::FourPoint, Advection::Upwind),
         &b.at,
     )?;
     let hat = ladder(
@@ -287,7 +301,7 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
         work,
         kind,
         gpu,
-        (KernelShape::Hat, Advection::Upwind),
+        paper_delta(b, KernelShape::Hat, Advection::Upwind),
         &[],
     )?;
     // Whether the upwind form's first-order error is what the finer rungs'
@@ -297,9 +311,11 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
         work,
         kind,
         gpu,
-        (KernelShape::FourPoint, Advection::Central),
+        paper_delta(b, KernelShape::FourPoint, Advection::Central),
         &b.at,
     )?;
+    // The same ladder with c ≥ h on every rung and the writhing mode seeded.
+    let seeded = ladder(b, work, kind, gpu, seeded_delta(b), &b.at)?;
     let mut md = String::new();
     let rungs = b
         .rungs
@@ -394,17 +410,31 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
     }
     advection_table(&mut md, &adv_rows, &four);
     central_table(&mut md, &four, &central);
-    timing_table(&mut md, b, &four);
+    timing_table(
+        &mut md,
+        b,
+        &four,
+        "The time of comparison: the 4-point ladder compared also at earlier times (`ibrod converge --at`), with \
+         each rung's fluid kinetic energy and ring writhe then (writhe 0 is the circle). The paper chose t = 40 s \
+         as \"roughly halfway to its final configuration\", with \"significant motion still underway\".",
+    );
+    why_the_coarse_rung_lags(&mut md, b, &drags, &place)?;
+    seeded_text(&mut md, b, &seeded);
     let _ = writeln!(
         md,
-        "The m = 64 ratio needs the 256³ rung (`ibrod converge --rungs 64,128,256 --end 40`, for a GPU); \
-         the paper's is {}.\n",
+        "The m = 64 ratio of the paper's ladder needs the 256³ rung (`ibrod converge --rungs 64,128,256 --end 40`, \
+         for a GPU); the paper's is {}.\n",
         triple(PAPER[1].1)
+    );
+    let seeded_name = format!(
+        "seeded ring, c = {} on every rung",
+        seeded_delta(b).width.unwrap_or(f64::NAN)
     );
     for (name, r) in [
         ("4-point φ scaled to c = h/2", &four),
         ("hat at c = h/2", &hat),
         ("central advection, 4-point φ scaled to c = h/2", &central),
+        (seeded_name.as_str(), &seeded),
     ] {
         let _ = writeln!(md, "{name}:\n\n```\n{}```\n", converge::report_text(r));
     }
@@ -431,9 +461,14 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
         verdicts: vec![(
             None,
             format!(
-                "Table 4 ladder {rungs} to t = {} s, ratios m = {} (u / v / w): {line} (paper m = 32: {}).",
+                "Table 4 ladder {rungs} to t = {} s, ratios m = {} (u / v / w): {line}; seeded ring with c ≥ h: {} \
+                 (paper m = 32: {}).",
                 b.end,
                 b.rungs[0],
+                seeded
+                    .ratios
+                    .first()
+                    .map_or("–".into(), |q| triple(q.ratio)),
                 triple(PAPER[0].1)
             ),
         )],
@@ -571,7 +606,7 @@ fn central_table(md: &mut String, up: &Report, central: &Report) {
 /// Where each rung's ring is in its motion at each comparison time, with
 /// the ratio there: a difference at one time is an error estimate only when
 /// the rungs are at the same stage.
-fn timing_table(md: &mut String, b: &Budget, four: &Report) {
+fn timing_table(md: &mut String, b: &Budget, four: &Report, intro: &str) {
     let m = match four.rows.first() {
         Some(r) if four.rows.len() >= 3 => r.cells,
         _ => return,
@@ -595,9 +630,7 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
     at.push((four.end, four.ratios.first().map(|q| q.ratio), rel_end));
     let _ = writeln!(
         md,
-        "The time of comparison: the 4-point ladder compared also at earlier times (`ibrod converge --at`), with \
-         each rung's fluid kinetic energy and ring writhe then (writhe 0 is the circle). The paper chose t = 40 s \
-         as \"roughly halfway to its final configuration\", with \"significant motion still underway\".\n\n\
+        "{intro}\n\n\
          | t (s) | ratio m = {m} (u / v / w) | ‖u_{m} − u_{}‖ / ‖u_{}‖ | kinetic energy {} | writhe {} |\n|---|---|---|---|---|",
         2 * m,
         2 * m,
@@ -644,13 +677,7 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
             .rows
             .iter()
             .take(3)
-            .filter_map(|r| {
-                let (a, z) = (r.motion_at(t1)?, r.motion_at(t2)?);
-                Some((
-                    r.cells,
-                    (z.kinetic_energy / a.kinetic_energy).ln() / (2.0 * (t2 - t1)),
-                ))
-            })
+            .filter_map(|r| Some((r.cells, converge::growth_rate(&r.motion, t1, t2)?)))
             .collect();
         if rates.len() == 3 {
             let _ = writeln!(
@@ -667,12 +694,18 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
     }
     // When each rung's ring leaves the circle: its writhe first reaching
     // ONSET_WRITHE, interpolated in ln|Wr| between the 1 s samples.
-    let onsets: Vec<Option<f64>> = four.rows.iter().take(3).map(onset).collect();
+    let onset_wr = converge::ONSET_WRITHE;
+    let onsets: Vec<Option<f64>> = four
+        .rows
+        .iter()
+        .take(3)
+        .map(|r| converge::onset(&r.motion))
+        .collect();
     if let [Some(a), Some(b2), Some(c)] = onsets[..] {
         let (m2, m4) = (2 * m, 4 * m);
         let _ = writeln!(
             md,
-            "Onset, the time the writhe first reaches {ONSET_WRITHE}: {a:.1} s on {m}³, {b2:.1} s on {m2}³, {c:.1} s on \
+            "Onset, the time the writhe first reaches {onset_wr}: {a:.1} s on {m}³, {b2:.1} s on {m2}³, {c:.1} s on \
              {m4}³. The onset moves by {:.1} s from {m}³ to {m2}³ and by {:.1} s from {m2}³ to {m4}³: {}.\n",
             a - b2,
             b2 - c,
@@ -701,7 +734,7 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
             .join(", ");
         let _ = writeln!(
             md,
-            "Onset, the time the writhe first reaches {ONSET_WRITHE}: {each}.\n"
+            "Onset, the time the writhe first reaches {onset_wr}: {each}.\n"
         );
     }
     let end_ke: Vec<f64> = four
@@ -738,25 +771,220 @@ fn timing_table(md: &mut String, b: &Budget, four: &Report) {
     }
 }
 
-/// The writhe that marks a ring leaving the circle: far above the initial
-/// state's (|Wr| < 1e-4 in the first seconds on every rung) and far below
-/// a coiled ring's (order 1).
-const ONSET_WRITHE: f64 = 1e-3;
+/// The seed of the seeded ladder, cm: A of the lift A sin(2s/r0), 0.4% of
+/// the ring's radius, well above the discretisation's own seeds (the rungs'
+/// writhe is ≤ 4e-5 at 15 s without it) and small enough to start linear.
+pub const SEED: f64 = 0.01;
 
-/// The first time a rung's |writhe| reaches [`ONSET_WRITHE`], interpolated
-/// in ln|Wr| between its motion samples (linearly when one is zero).
-fn onset(row: &converge::RungRow) -> Option<f64> {
-    let m = &row.motion;
-    let i = m.iter().position(|x| x.writhe.abs() >= ONSET_WRITHE)?;
-    if i == 0 {
-        return Some(m[0].time);
+/// The seeded ladder: the paper's rungs with c = h of the coarsest (so
+/// c/h ≥ 1 on every rung) and the ring lifted by [`SEED`].
+fn seeded_delta(b: &Budget) -> converge::Delta {
+    let length = converge::rung_scene(b.rungs[0], b.end, b.delta_width)
+        .map_or(f64::NAN, |s| s.domain.length);
+    converge::Delta {
+        width: Some(length / b.rungs[0] as f64),
+        coarse_kernel: KernelShape::FourPoint,
+        advection: Advection::Upwind,
+        bend_perturbation: Some(SEED),
     }
-    let (a, b) = (m[i - 1], m[i]);
-    let (wa, wb) = (a.writhe.abs(), b.writhe.abs());
-    let f = if wa > 0.0 {
-        (ONSET_WRITHE / wa).ln() / (wb / wa).ln()
-    } else {
-        (ONSET_WRITHE - wa) / (wb - wa)
+}
+
+fn rung_scenes(b: &Budget, width: Option<f64>) -> Result<Vec<crate::scene::Scene>> {
+    b.rungs
+        .iter()
+        .map(|&n| converge::rung_scene(n, b.end, width))
+        .collect()
+}
+
+/// The placement runs: the paper's ring on the first two rungs as in the
+/// ladder, moved by half a cell and with twice the points; the seeded ring
+/// on the coarsest rung as in the ladder and moved.
+fn placement_runs(
+    b: &Budget,
+    work: &Path,
+    kind: BackendKind,
+    gpu: &GpuOptions,
+) -> Result<Vec<PlacementRow>> {
+    let mut runs = Vec::new();
+    for (_, s) in first_rungs(b)? {
+        for v in [Variant::AsLadder, Variant::Moved, Variant::TwicePoints] {
+            runs.push((s.clone(), v));
+        }
+    }
+    let seed = seeded_delta(b);
+    let mut seeded = converge::rung_scene(b.rungs[0], b.end, seed.width)?;
+    seeded.rod[0].bend_perturbation = seed.bend_perturbation;
+    for v in [Variant::AsLadder, Variant::Moved] {
+        runs.push((seeded.clone(), v));
+    }
+    placement::placement_rows(
+        &work.join("table4-placement").join("rows.json"),
+        &runs,
+        kind,
+        gpu,
+    )
+}
+
+/// The section on translation invariance and the seed.
+fn why_the_coarse_rung_lags(
+    md: &mut String,
+    b: &Budget,
+    drags: &[placement::RungDrag],
+    place: &[PlacementRow],
+) -> Result<()> {
+    let m = b.rungs[0];
+    let _ = writeln!(
+        md,
+        "### Why the {m}³ rung lags: a δ two nodes wide is not translation invariant\n\n\
+         The immersed boundary literature asks more of φ than (37)-(38): Peskin's kernels also keep \
+         Σ_j φ(r − j)² independent of r, so that a point interacts with itself through the grid alike wherever it \
+         sits (C. S. Peskin, \"The immersed boundary method\", Acta Numerica 11 (2002) 479–517, §6, \
+         doi:10.1017/S0962492902000077; Y. Bao, J. Kaye and C. S. Peskin, J. Comput. Phys. 316 (2016) 139–144, \
+         build kernels for this \"grid translational invariance\"). A δ that spans two nodes cannot keep it, \
+         whatever its φ: with weights w₀ + w₁ = 1 on the two nodes, w₀² + w₁² is 1 at a node and 1/2 midway. \
+         ibrod's kernels, c·h·Σw² per axis over 64 positions across a cell:\n"
+    );
+    placement::kernel_table(md)?;
+    let _ = writeln!(
+        md,
+        "Each rung's rod straightened (the ring's Δs and δ in the ring's box; steady Stokes solves as in the \
+         open-rod rows), with its axis on grid nodes and midway between them:\n"
+    );
+    placement::drag_table(md, drags);
+    let half: Vec<&placement::RungDrag> = drags
+        .iter()
+        .filter(|d| (d.c_over_h - 0.5).abs() < 1e-9)
+        .collect();
+    let whole: Vec<&placement::RungDrag> = drags.iter().filter(|d| d.c_over_h >= 1.0).collect();
+    let worst = |ds: &[&placement::RungDrag], i: usize| {
+        ds.iter()
+            .map(|d| d.placement_spread()[i])
+            .fold(0.0, f64::max)
     };
-    Some(a.time + f * (b.time - a.time))
+    if !half.is_empty() && !whole.is_empty() {
+        let _ = writeln!(
+            md,
+            "At c = h/2 the rod's rotational drag changes by up to {:.0}% and its translational drag by {:.0}% with \
+             where it sits, with either φ; at c/h ≥ 1 by at most {:.1}% and {:.1}%. A ring's points sweep every \
+             placement, so on the c = h/2 rung its drag varies along it with the lattice.\n",
+            100.0 * worst(&half, 0),
+            100.0 * worst(&half, 1),
+            100.0 * worst(&whole, 0),
+            100.0 * worst(&whole, 1)
+        );
+    }
+    let (t1, t2) = (b.end - 15.0, b.end - 5.0);
+    let _ = writeln!(
+        md,
+        "The ring: the first two rungs' rings as in the ladder, with their centre moved by half their own cell, \
+         and with twice the points; then the seeded ring below on the {m}³ rung with c = h. Onset: the writhe \
+         first reaching {}.\n",
+        converge::ONSET_WRITHE
+    );
+    placement::placement_table(md, place, (t1, t2));
+    let find = |cells: usize, v: Variant, seeded: bool| {
+        place
+            .iter()
+            .find(|r| r.cells == cells && r.variant == v && r.bend_perturbation.is_some() == seeded)
+    };
+    let end_ke = |r: Option<&PlacementRow>| r.and_then(|r| r.at(r.end)).map(|x| x.kinetic_energy);
+    let change = |cells: usize, seeded: bool| match (
+        end_ke(find(cells, Variant::AsLadder, seeded)),
+        end_ke(find(cells, Variant::Moved, seeded)),
+    ) {
+        (Some(a), Some(z)) => Some((
+            a.max(z) / a.min(z),
+            find(cells, Variant::AsLadder, seeded)?.delta_over_h,
+        )),
+        _ => None,
+    };
+    let m2 = b.rungs.get(1).copied().unwrap_or(2 * m);
+    if let (Some((f1, q1)), Some((f2, q2))) = (change(m, false), change(m2, false)) {
+        let seeded = change(m, true).map_or(String::new(), |(f, q)| {
+            format!(
+                "; the seeded ring at c/h = {q} changes it by a factor {f:.2} when moved, so where the ring sits \
+                 stops mattering once c ≥ h and a seed larger than the discretisation's sets the motion"
+            )
+        });
+        let _ = writeln!(
+            md,
+            "Moving the ring by half a cell changes the kinetic energy at t = {} s by a factor {f1:.1} on {m}³ \
+             (c/h = {q1}) and {f2:.2} on {m2}³ (c/h = {q2}){seeded}. On the c = h/2 rung the lattice decides \
+             when the ring leaves the circle, so the stage of that rung's ring at t = {} s, and the m = {m} ratio \
+             with it, depend on where the ring sits, which the paper does not state.\n",
+            b.end, b.end
+        );
+    }
+    Ok(())
+}
+
+/// The seeded ladder's text and timing table.
+fn seeded_text(md: &mut String, b: &Budget, seeded: &Report) {
+    let d = seeded_delta(b);
+    let c = d.width.unwrap_or(f64::NAN);
+    let ratios: Vec<String> = seeded
+        .rows
+        .iter()
+        .map(|r| format!("{}", r.delta_over_h))
+        .collect();
+    let _ = writeln!(
+        md,
+        "### A ladder that converges: the writhing mode seeded, c ≥ h on every rung\n\n\
+         The paper's perturbation (21)-(22) turns the triads of the circle by ε sin(s/r0). For a1 = a2 that is a \
+         twist wave: its moment a3τ D³ acts along the centreline and exerts no bending force at first order, and \
+         k = 1 is no writhing mode (a circle's unstable modes have k ≥ 2, the k = 1 lift is a tilt). So the ring \
+         leaves the circle from whatever seed its discretisation supplies, and when it does is not a converging \
+         quantity. Lifting the ring by A sin(2s/r0) (`rod.bend_perturbation = A`) seeds the figure-eight mode \
+         itself. With A = {} cm and c = {c} on every rung (c/h = {}), `ibrod converge --rungs {} --end {} \
+         --delta-width {c} --bend-perturbation {}`:\n",
+        d.bend_perturbation.unwrap_or(f64::NAN),
+        ratios.join(", "),
+        b.rungs
+            .iter()
+            .map(|n| n.to_string())
+            .collect::<Vec<_>>()
+            .join(","),
+        b.end,
+        d.bend_perturbation.unwrap_or(f64::NAN),
+    );
+    timing_table(
+        md,
+        b,
+        seeded,
+        "The seeded ladder compared at the same times, with each rung's kinetic energy and writhe.",
+    );
+    let mean = |v: [f64; 3]| (v[0] + v[1] + v[2]) / 3.0;
+    let series: Vec<(f64, f64)> = seeded
+        .earlier
+        .iter()
+        .filter_map(|c| Some((c.time, mean(c.ratios.first()?.ratio))))
+        .chain(seeded.ratios.first().map(|q| (seeded.end, mean(q.ratio))))
+        .collect();
+    if let Some(&(_, at_end)) = series.last() {
+        let near: Vec<String> = series
+            .iter()
+            .filter(|(_, r)| (r - 2.0).abs() <= 0.5)
+            .map(|(t, _)| format!("{t} s"))
+            .collect();
+        let _ = writeln!(
+            md,
+            "Mean ratio m = {} at t = {} s: {at_end:.2} (paper, its own ladder: {:.2}); within 0.5 of 2 at {}. \
+             {}\n",
+            b.rungs[0],
+            seeded.end,
+            mean(PAPER[0].1),
+            if near.is_empty() {
+                "no comparison time".to_string()
+            } else {
+                near.join(", ")
+            },
+            if (at_end - 2.0).abs() <= 0.5 {
+                "With the rungs leaving the circle together, the ladder converges at first order, as the paper's did: \
+                 the setting that reproduces Table 4 is a ring that leaves the circle by its own seed on every rung \
+                 and a δ that is translation invariant on every rung."
+            } else {
+                "Even seeded, the ratio at the end is not first order; see the table for the stages."
+            }
+        );
+    }
 }
