@@ -649,7 +649,12 @@ fn validate_smoke_writes_every_section() {
         "The time of comparison",
         "The whole ladder with central advection",
         "| fig9-phase-pi4 |",
+        "rung lags: a δ two nodes wide is not translation invariant",
+        "### A ladder that converges",
+        "| centre moved by h/2 in x, y, z |",
         "<!-- /validate:table4 -->",
+        "<!-- summary:table4 -->",
+        "<!-- /summary:crossings -->",
         "Machine:",
         "Smoke run",
     ] {
@@ -664,4 +669,30 @@ fn validate_smoke_writes_every_section() {
         assert!(images.join(img).is_file(), "{img}");
         assert!(md.contains(&format!("img/{img}")), "{img} not linked");
     }
+}
+
+/// `validate --section` replaces the section's own summary lines: between
+/// their markers, or at the end of the summary list of a report written
+/// before the markers existed; the other lines stay byte for byte.
+#[test]
+fn a_regenerated_section_replaces_its_summary_lines() {
+    use ibrod::studies::validate::splice_summary;
+    let old = "# R\n\n## Summary\n\n- ✔ one\n- ✘ two\n\n## Body\n\ntext\n";
+    let v = vec![(None, "new line".to_string())];
+    let once = splice_summary(old, "table4", &v);
+    assert_eq!(
+        once,
+        "# R\n\n## Summary\n\n- ✔ one\n- ✘ two\n<!-- summary:table4 -->\n- • new line\n\
+         <!-- /summary:table4 -->\n\n## Body\n\ntext\n"
+    );
+    let twice = splice_summary(&once, "table4", &[(Some(true), "newer".to_string())]);
+    assert!(
+        twice.contains("- ✔ newer\n<!-- /summary:table4 -->\n\n## Body"),
+        "{twice}"
+    );
+    assert!(
+        !twice.contains("new line") && twice.contains("- ✘ two\n"),
+        "{twice}"
+    );
+    assert_eq!(splice_summary("no summary\n", "table4", &v), "no summary\n");
 }

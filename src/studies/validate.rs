@@ -144,6 +144,9 @@ struct Ctx<'a> {
     /// One line per check for the summary at the top: (agrees with the
     /// paper, or None for a measurement without a pass mark; text).
     verdicts: Vec<(Option<bool>, String)>,
+    /// The lines of the sections `--section` regenerates, by section, so
+    /// the summary marks them and a regenerated section replaces its own.
+    section_verdicts: Vec<(&'static str, Vec<(Option<bool>, String)>)>,
     renderer: Option<Renderer>,
     _render_ctx: Option<crate::device::GpuContext>,
 }
@@ -306,6 +309,7 @@ pub fn run(
         stop,
         runs: Vec::new(),
         verdicts: Vec::new(),
+        section_verdicts: Vec::new(),
         renderer,
         _render_ctx: render_ctx,
     };
@@ -358,13 +362,9 @@ pub fn run(
     open_rods_section(&mut cx, &mut body)?;
     driven_section(&mut cx, &mut body)?;
     let _ = writeln!(md, "## Summary\n");
-    for (ok, line) in &cx.verdicts {
-        let mark = match ok {
-            Some(true) => "✔",
-            Some(false) => "✘",
-            None => "•",
-        };
-        let _ = writeln!(md, "- {mark} {line}");
+    md.push_str(&verdict_lines(&cx.verdicts));
+    for (name, v) in &cx.section_verdicts {
+        md.push_str(&summary_block(name, v));
     }
     let _ = writeln!(md);
     md.push_str(&body);
@@ -969,10 +969,10 @@ fn convergence(cx: &mut Ctx, md: &mut String) -> Result<()> {
 pub const SECTIONS: [&str; 4] = ["crossings", "table4", "open-rods", "driven-rods"];
 
 /// One of the sections that take the work directory, between its markers.
-fn marked_section(cx: &mut Ctx, md: &mut String, name: &str) -> Result<()> {
+fn marked_section(cx: &mut Ctx, md: &mut String, name: &'static str) -> Result<()> {
     println!("validate: {name}");
     let s = section(name, cx.budget, &cx.paths.work, cx.kind, cx.gpu)?;
-    cx.verdicts.extend(s.verdicts);
+    cx.section_verdicts.push((name, s.verdicts));
     let (open, close) = open_rods::markers(name);
     let _ = writeln!(md, "{open}\n{}{close}\n", s.markdown);
     Ok(())
@@ -998,7 +998,7 @@ fn section(
 fn open_rods_section(cx: &mut Ctx, md: &mut String) -> Result<()> {
     println!("validate: open rods");
     let s = open_rods::run(&cx.budget.open_rods, cx.kind, cx.gpu)?;
-    cx.verdicts.extend(s.verdicts);
+    cx.section_verdicts.push(("open-rods", s.verdicts));
     let (open, close) = open_rods::markers("open-rods");
     let _ = writeln!(md, "{open}\n{}{close}\n", s.markdown);
     Ok(())
@@ -1008,7 +1008,7 @@ fn open_rods_section(cx: &mut Ctx, md: &mut String) -> Result<()> {
 fn driven_section(cx: &mut Ctx, md: &mut String) -> Result<()> {
     println!("validate: driven rods");
     let s = driven::run(&cx.budget.driven, cx.kind, cx.gpu)?;
-    cx.verdicts.extend(s.verdicts);
+    cx.section_verdicts.push(("driven-rods", s.verdicts));
     let (open, close) = open_rods::markers("driven-rods");
     let _ = writeln!(md, "{open}\n{}{close}\n", s.markdown);
     Ok(())
@@ -1038,6 +1038,7 @@ pub fn run_section(
     // this one ran (they take minutes to hours), and its text must stay.
     let report = read_report(&paths.report)?;
     let out = open_rods::splice_section(&report, name, &s.markdown)?;
+    let out = splice_summary(&out, name, &s.verdicts);
     std::fs::write(&paths.report, &out)
         .with_context(|| format!("cannot write {}", paths.report.display()))?;
     Ok(s.markdown)
@@ -1061,4 +1062,59 @@ pub fn check_paths(paths: &Paths) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The summary's bullet lines.
+fn verdict_lines(v: &[(Option<bool>, String)]) -> String {
+    v.iter()
+        .map(|(ok, line)| {
+            let mark = match ok {
+                Some(true) => "✔",
+                Some(false) => "✘",
+                None => "•",
+            };
+            format!("- {mark} {line}\n")
+        })
+        .collect()
+}
+
+fn summary_markers(name: &str) -> (String, String) {
+    (
+        format!("<!-- summary:{name} -->"),
+        format!("<!-- /summary:{name} -->"),
+    )
+}
+
+/// A section's summary lines between its markers.
+fn summary_block(name: &str, v: &[(Option<bool>, String)]) -> String {
+    let (open, close) = summary_markers(name);
+    format!("{open}\n{}{close}\n", verdict_lines(v))
+}
+
+/// `report` with the summary lines of section `name` replaced by `v`:
+/// between its summary markers, or, where a report written before the
+/// markers has none, at the end of the summary list. A report without a
+/// summary is left as it is.
+pub fn splice_summary(report: &str, name: &str, v: &[(Option<bool>, String)]) -> String {
+    let (open, close) = summary_markers(name);
+    let block = summary_block(name, v);
+    if let (Some(a), Some(b)) = (report.find(&open), report.find(&close))
+        && a < b
+    {
+        let end = b + close.len();
+        let end = end + usize::from(report[end..].starts_with('\n'));
+        return format!("{}{block}{}", &report[..a], &report[end..]);
+    }
+    let Some(start) = report.find("\n## Summary\n") else {
+        return report.to_string();
+    };
+    // The list ends at the blank line before the next heading.
+    let after = start + "\n## Summary\n".len();
+    match report[after..].find("\n\n## ") {
+        Some(i) => {
+            let at = after + i + 1;
+            format!("{}{block}{}", &report[..at], &report[at..])
+        }
+        None => format!("{report}{block}"),
+    }
 }
