@@ -146,7 +146,7 @@ struct Ctx<'a> {
     verdicts: Vec<(Option<bool>, String)>,
     /// The lines of the sections `--section` regenerates, by section, so
     /// the summary marks them and a regenerated section replaces its own.
-    section_verdicts: Vec<(&'static str, Vec<(Option<bool>, String)>)>,
+    section_verdicts: Vec<(&'static str, Vec<Verdict>)>,
     renderer: Option<Renderer>,
     _render_ctx: Option<crate::device::GpuContext>,
 }
@@ -1064,8 +1064,11 @@ pub fn check_paths(paths: &Paths) -> Result<()> {
     Ok(())
 }
 
+/// One summary line: agrees with the paper (None: a measurement), text.
+pub type Verdict = (Option<bool>, String);
+
 /// The summary's bullet lines.
-fn verdict_lines(v: &[(Option<bool>, String)]) -> String {
+fn verdict_lines(v: &[Verdict]) -> String {
     v.iter()
         .map(|(ok, line)| {
             let mark = match ok {
@@ -1086,7 +1089,7 @@ fn summary_markers(name: &str) -> (String, String) {
 }
 
 /// A section's summary lines between its markers.
-fn summary_block(name: &str, v: &[(Option<bool>, String)]) -> String {
+fn summary_block(name: &str, v: &[Verdict]) -> String {
     let (open, close) = summary_markers(name);
     format!("{open}\n{}{close}\n", verdict_lines(v))
 }
@@ -1095,7 +1098,7 @@ fn summary_block(name: &str, v: &[(Option<bool>, String)]) -> String {
 /// between its summary markers, or, where a report written before the
 /// markers has none, at the end of the summary list. A report without a
 /// summary is left as it is.
-pub fn splice_summary(report: &str, name: &str, v: &[(Option<bool>, String)]) -> String {
+pub fn splice_summary(report: &str, name: &str, v: &[Verdict]) -> String {
     let (open, close) = summary_markers(name);
     let block = summary_block(name, v);
     if let (Some(a), Some(b)) = (report.find(&open), report.find(&close))
