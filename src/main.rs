@@ -214,7 +214,7 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-    /// Run the paper's checks with this code and write VALIDATION.md (about 3.5 hours on 2 cores).
+    /// Run the paper's checks with this code and write VALIDATION.md (about 4.5 hours on 2 cores).
     Validate {
         /// Directory for the runs; completed runs found there are reused.
         #[arg(long, default_value = "runs/validation")]

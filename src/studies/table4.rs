@@ -2,11 +2,13 @@
 //! own comparison time (32³/64³/128³ to t = 40 s), once with the 4-point φ
 //! scaled to c = h/2 on the 32³ rung (where (37)-(38) fail), once with the
 //! hat there (which keeps them) and once with central advection, beside
-//! Table 4's ratios; the 4-point ladder is compared at earlier times too. Rows
-//! of minutes rerun the first two rungs with one choice changed (Δt halved,
-//! the advection form). A ladder whose converge.json is already in the work
-//! directory, for the same rungs, times, kernel and advection, is reused (each
-//! takes about 50 min on 2 cores).
+//! Table 4's ratios; the 4-point ladder is compared at earlier times too.
+//! Rows of minutes rerun the first two rungs with one choice changed (Δt
+//! halved, the advection form) and measure where the ring sits
+//! ([`placement`]); a last ladder seeds the writhing mode with c ≥ h on
+//! every rung. A ladder whose converge.json is already in the work
+//! directory, for the same rungs, times and [`converge::Delta`], is reused
+//! (each takes about 50 min on 2 cores).
 
 use crate::fluid::delta::KernelShape;
 use crate::fluid::{Advection, BackendKind, GpuOptions};
@@ -961,30 +963,44 @@ fn seeded_text(md: &mut String, b: &Budget, seeded: &Report) {
         .chain(seeded.ratios.first().map(|q| (seeded.end, mean(q.ratio))))
         .collect();
     if let Some(&(_, at_end)) = series.last() {
-        let near: Vec<String> = series
+        let near = |order: f64, tol: f64| -> String {
+            let t: Vec<String> = series
+                .iter()
+                .filter(|(_, r)| (r - order).abs() <= tol)
+                .map(|(t, _)| format!("{t} s"))
+                .collect();
+            if t.is_empty() {
+                "no comparison time".into()
+            } else {
+                t.join(", ")
+            }
+        };
+        let (lo, hi) = series
             .iter()
-            .filter(|(_, r)| (r - 2.0).abs() <= 0.5)
-            .map(|(t, _)| format!("{t} s"))
-            .collect();
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (_, r)| {
+                (lo.min(*r), hi.max(*r))
+            });
+        let reading = if (at_end - 2.0).abs() <= 0.5 {
+            "With the rungs leaving the circle together, the ladder converges at first order, as the paper's did."
+        } else if (at_end - 4.0).abs() <= 1.0 {
+            "With the rungs leaving the circle together, the differences shrink about fourfold per halving of h: \
+             at these rungs ibrod converges at about second order, faster than the paper's first order. With the \
+             δ width fixed, the spatial operators are second order in h; the first-order parts of the scheme \
+             (Δt ∝ h, the upwind form) must be the smaller at these rungs for the ratio to be near 4, and would set \
+             the order on finer grids (not measured here). The paper's ratios of 2 at m = 32 came from a ladder \
+             whose coarse rung is the c = h/2 one above, whose stage at t = 40 s depends on where its ring sits."
+        } else {
+            "Even seeded, the ratio at the end is not near 2 or 4; see the table for the stages."
+        };
         let _ = writeln!(
             md,
-            "Mean ratio m = {} at t = {} s: {at_end:.2} (paper, its own ladder: {:.2}); within 0.5 of 2 at {}. \
-             {}\n",
+            "Mean ratio m = {} at t = {} s: {at_end:.2}, and {lo:.2} to {hi:.2} over the comparison times (paper, its \
+             own ladder: {:.2}); within 0.5 of 2 at {}, within 1 of 4 at {}. {reading}\n",
             b.rungs[0],
             seeded.end,
             mean(PAPER[0].1),
-            if near.is_empty() {
-                "no comparison time".to_string()
-            } else {
-                near.join(", ")
-            },
-            if (at_end - 2.0).abs() <= 0.5 {
-                "With the rungs leaving the circle together, the ladder converges at first order, as the paper's did: \
-                 the setting that reproduces Table 4 is a ring that leaves the circle by its own seed on every rung \
-                 and a δ that is translation invariant on every rung."
-            } else {
-                "Even seeded, the ratio at the end is not first order; see the table for the stages."
-            }
+            near(2.0, 0.5),
+            near(4.0, 1.0),
         );
     }
 }
