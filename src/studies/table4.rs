@@ -137,6 +137,12 @@ struct TimeStepRow {
     cells: usize,
     dt: f64,
     end: f64,
+    /// The rung's δ width and seed (absent in rows saved before they were
+    /// recorded: the paper's ladder).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    delta_width: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bend_perturbation: Option<f64>,
     l2: [f64; 3],
     wall_s: f64,
 }
@@ -174,28 +180,37 @@ fn first_rungs(b: &Budget) -> Result<Vec<(usize, crate::scene::Scene)>> {
         .collect()
 }
 
-/// The Δt-halving rows for the ladder's first two rungs, reused from
-/// `work/table4-dt/rows.json` when it holds the same grids, steps and end.
+/// The Δt-halving rows for the first two rungs of a ladder (`want`, from
+/// [`first_rungs`] or [`seeded_first_rungs`]), reused from `file` when it
+/// holds the same grids, steps, end, δ width and seed.
 fn time_step_rows(
     b: &Budget,
-    work: &Path,
+    file: &Path,
+    want: &[(usize, crate::scene::Scene)],
     kind: BackendKind,
     gpu: &GpuOptions,
 ) -> Result<Vec<TimeStepRow>> {
-    let want = first_rungs(b)?;
     let fits = |rows: &[TimeStepRow]| {
         rows.len() == want.len()
-            && rows
-                .iter()
-                .zip(&want)
-                .all(|(r, (n, s))| r.cells == *n && r.dt == s.time.dt && r.end == b.end)
+            && rows.iter().zip(want).all(|(r, (n, s))| {
+                r.cells == *n
+                    && r.dt == s.time.dt
+                    && r.end == b.end
+                    && r.delta_width
+                        .is_none_or(|c| Some(c) == s.rod[0].delta_width)
+                    && r.bend_perturbation == s.rod[0].bend_perturbation
+            })
     };
-    cached(&work.join("table4-dt").join("rows.json"), fits, || {
+    cached(file, fits, || {
         let mut rows = Vec::new();
-        for (n, scene) in &want {
+        for (n, scene) in want {
             println!(
-                "validate: {n}³ with Δt = {} and Δt/2 to t = {} s",
-                scene.time.dt, b.end
+                "validate: {n}³ with Δt = {} and Δt/2 to t = {} s{}",
+                scene.time.dt,
+                b.end,
+                scene.rod[0]
+                    .bend_perturbation
+                    .map_or(String::new(), |a| format!(", seed {a} cm"))
             );
             let t0 = std::time::Instant::now();
             let (_, u) = converge::run_rung(scene, kind, gpu)?;
@@ -206,12 +221,28 @@ fn time_step_rows(
                 cells: *n,
                 dt: scene.time.dt,
                 end: b.end,
+                delta_width: scene.rod[0].delta_width,
+                bend_perturbation: scene.rod[0].bend_perturbation,
                 l2: converge::l2_common(&u, *n, &u2, *n, scene.domain.length)?,
                 wall_s: t0.elapsed().as_secs_f64(),
             });
         }
         Ok(rows)
     })
+}
+
+/// [`first_rungs`] of the seeded ladder.
+fn seeded_first_rungs(b: &Budget) -> Result<Vec<(usize, crate::scene::Scene)>> {
+    let seed = seeded_delta(b);
+    b.rungs
+        .iter()
+        .take(2)
+        .map(|&n| {
+            let mut s = converge::rung_scene(n, b.end, seed.width)?;
+            s.rod[0].bend_perturbation = seed.bend_perturbation;
+            Ok((n, s))
+        })
+        .collect()
 }
 
 /// ‖u_upwind − u_form‖ on one grid at the ladder's end: what the paper's
@@ -285,7 +316,20 @@ fn triple(v: [f64; 3]) -> String {
 
 pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
     // The rows of minutes first, so a failure shows before the hour-long ladders.
-    let dt_rows = time_step_rows(b, work, kind, gpu)?;
+    let dt_rows = time_step_rows(
+        b,
+        &work.join("table4-dt").join("rows.json"),
+        &first_rungs(b)?,
+        kind,
+        gpu,
+    )?;
+    let seeded_dt_rows = time_step_rows(
+        b,
+        &work.join("table4-dt-seeded").join("rows.json"),
+        &seeded_first_rungs(b)?,
+        kind,
+        gpu,
+    )?;
     let adv_rows = advection_rows(b, work, kind, gpu)?;
     let place = placement_runs(b, work, kind, gpu)?;
     let drags = placement::rung_drags(&rung_scenes(b, b.delta_width)?)?;
@@ -374,42 +418,7 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
          carry mesh and time-step error together.\n\n\
          | grid | Δt (s) | ‖u(Δt) − u(Δt/2)‖ (u / v / w) | ‖u_m − u_2m‖ of the ladder | time part / ladder difference | wall s |\n|---|---|---|---|---|---|"
     );
-    let mut time_share = Vec::new();
-    for (i, t) in dt_rows.iter().enumerate() {
-        let ladder_diff = four.rows.get(i).and_then(|x| x.l2_to_next);
-        let share = ladder_diff.map(|d| std::array::from_fn::<f64, 3, _>(|c| 2.0 * t.l2[c] / d[c]));
-        if let Some(s) = share {
-            time_share.push((t.cells, s));
-        }
-        let _ = writeln!(
-            md,
-            "| {}³ | {} | {} | {} | {} | {:.0} |",
-            t.cells,
-            t.dt,
-            t.l2.map(|v| format!("{v:.3e}")).join(" / "),
-            ladder_diff.map_or("–".into(), |d| d.map(|v| format!("{v:.3}")).join(" / ")),
-            share.map_or("–".into(), |s| s.map(|v| format!("{v:.3}")).join(" / ")),
-            t.wall_s
-        );
-    }
-    if !time_share.is_empty() {
-        let worst = |s: &[f64; 3]| s.iter().copied().fold(0.0, f64::max);
-        let each = time_share
-            .iter()
-            .map(|(n, s)| format!("{:.2}% on {n}³", 100.0 * worst(s)))
-            .collect::<Vec<_>>()
-            .join(" and ");
-        let all = time_share.iter().map(|(_, s)| worst(s)).fold(0.0, f64::max);
-        let _ = writeln!(
-            md,
-            "\nThe time-step error (2‖u(Δt) − u(Δt/2)‖) is at most {each} of the ladder's difference: {}.\n",
-            if all < 0.25 {
-                "the time step is not what the ladder's differences are made of"
-            } else {
-                "the time step is a large part of the ladder's differences"
-            }
-        );
-    }
+    time_step_table(&mut md, &dt_rows, &four);
     advection_table(&mut md, &adv_rows, &four);
     central_table(&mut md, &four, &central);
     timing_table(
@@ -421,7 +430,7 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
          as \"roughly halfway to its final configuration\", with \"significant motion still underway\".",
     );
     why_the_coarse_rung_lags(&mut md, b, &drags, &place)?;
-    seeded_text(&mut md, b, &seeded);
+    seeded_text(&mut md, b, &seeded, &seeded_dt_rows);
     let _ = writeln!(
         md,
         "The m = 64 ratio of the paper's ladder needs the 256³ rung (`ibrod converge --rungs 64,128,256 --end 40`, \
@@ -813,9 +822,7 @@ fn placement_runs(
             runs.push((s.clone(), v));
         }
     }
-    let seed = seeded_delta(b);
-    let mut seeded = converge::rung_scene(b.rungs[0], b.end, seed.width)?;
-    seeded.rod[0].bend_perturbation = seed.bend_perturbation;
+    let (_, seeded) = seeded_first_rungs(b)?.remove(0);
     for v in [Variant::AsLadder, Variant::Moved] {
         runs.push((seeded.clone(), v));
     }
@@ -921,7 +928,7 @@ fn why_the_coarse_rung_lags(
 }
 
 /// The seeded ladder's text and timing table.
-fn seeded_text(md: &mut String, b: &Budget, seeded: &Report) {
+fn seeded_text(md: &mut String, b: &Budget, seeded: &Report, dt_rows: &[TimeStepRow]) {
     let d = seeded_delta(b);
     let c = d.width.unwrap_or(f64::NAN);
     let ratios: Vec<String> = seeded
@@ -955,6 +962,12 @@ fn seeded_text(md: &mut String, b: &Budget, seeded: &Report) {
         seeded,
         "The seeded ladder compared at the same times, with each rung's kinetic energy and writhe.",
     );
+    let _ = writeln!(
+        md,
+        "Its first two rungs again with Δt halved, on their own grids:\n\n\
+         | grid | Δt (s) | ‖u(Δt) − u(Δt/2)‖ (u / v / w) | ‖u_m − u_2m‖ of the ladder | time part / ladder difference | wall s |\n|---|---|---|---|---|---|"
+    );
+    time_step_table(md, dt_rows, seeded);
     let mean = |v: [f64; 3]| (v[0] + v[1] + v[2]) / 3.0;
     let series: Vec<(f64, f64)> = seeded
         .earlier
@@ -986,8 +999,8 @@ fn seeded_text(md: &mut String, b: &Budget, seeded: &Report) {
             "With the rungs leaving the circle together, the differences shrink about fourfold per halving of h: \
              at these rungs ibrod converges at about second order, faster than the paper's first order. With the \
              δ width fixed, the spatial operators are second order in h; the first-order parts of the scheme \
-             (Δt ∝ h, the upwind form) must be the smaller at these rungs for the ratio to be near 4, and would set \
-             the order on finer grids (not measured here). The paper's ratios of 2 at m = 32 came from a ladder \
+             (Δt ∝ h, the upwind form) must be the smaller at these rungs for the ratio to be near 4 (the Δt rows \
+             above measure the time step's), and would set the order on finer grids. The paper's ratios of 2 at m = 32 came from a ladder \
              whose coarse rung is the c = h/2 one above, whose stage at t = 40 s depends on where its ring sits."
         } else {
             "Even seeded, the ratio at the end is not near 2 or 4; see the table for the stages."
@@ -1001,6 +1014,47 @@ fn seeded_text(md: &mut String, b: &Budget, seeded: &Report) {
             mean(PAPER[0].1),
             near(2.0, 0.5),
             near(4.0, 1.0),
+        );
+    }
+}
+
+/// The Δt rows beside the ladder's differences at the end, and what share
+/// of them the time step is.
+fn time_step_table(md: &mut String, dt_rows: &[TimeStepRow], four: &Report) {
+    let mut time_share = Vec::new();
+    for (i, t) in dt_rows.iter().enumerate() {
+        let ladder_diff = four.rows.get(i).and_then(|x| x.l2_to_next);
+        let share = ladder_diff.map(|d| std::array::from_fn::<f64, 3, _>(|c| 2.0 * t.l2[c] / d[c]));
+        if let Some(s) = share {
+            time_share.push((t.cells, s));
+        }
+        let _ = writeln!(
+            md,
+            "| {}³ | {} | {} | {} | {} | {:.0} |",
+            t.cells,
+            t.dt,
+            t.l2.map(|v| format!("{v:.3e}")).join(" / "),
+            ladder_diff.map_or("–".into(), |d| d.map(|v| format!("{v:.3}")).join(" / ")),
+            share.map_or("–".into(), |s| s.map(|v| format!("{v:.3}")).join(" / ")),
+            t.wall_s
+        );
+    }
+    if !time_share.is_empty() {
+        let worst = |s: &[f64; 3]| s.iter().copied().fold(0.0, f64::max);
+        let each = time_share
+            .iter()
+            .map(|(n, s)| format!("{:.2}% on {n}³", 100.0 * worst(s)))
+            .collect::<Vec<_>>()
+            .join(" and ");
+        let all = time_share.iter().map(|(_, s)| worst(s)).fold(0.0, f64::max);
+        let _ = writeln!(
+            md,
+            "\nThe time-step error (2‖u(Δt) − u(Δt/2)‖) is at most {each} of the ladder's difference: {}.\n",
+            if all < 0.25 {
+                "the time step is not what the ladder's differences are made of"
+            } else {
+                "the time step is a large part of the ladder's differences"
+            }
         );
     }
 }
