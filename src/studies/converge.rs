@@ -131,6 +131,23 @@ impl Delta {
             ..Delta::default()
         }
     }
+
+    /// Rung `n`'s scene to `end` as this ladder runs it.
+    pub fn rung_scene(&self, n: usize, end: f64) -> Result<Scene> {
+        let mut s = rung_scene(n, end, self.width)?;
+        // The coarse kernel is the point of the option: rungs where c = h/2,
+        // where the 4-point φ breaks (37)-(38), take it.
+        let h = s.grid().h();
+        let c = s.rod[0].delta_width.unwrap_or(h);
+        if (c / h - 0.5).abs() < 1e-9 {
+            s.domain.delta_kernel = self.coarse_kernel;
+        }
+        s.fluid.advection = self.advection;
+        if self.bend_perturbation.is_some() {
+            s.rod[0].bend_perturbation = self.bend_perturbation;
+        }
+        Ok(s)
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -431,13 +448,7 @@ pub fn run_ladder_at(
     precision: bool,
 ) -> Result<Report> {
     let Times { end, at } = times;
-    let Delta {
-        width: delta_width,
-        coarse_kernel,
-        advection,
-        bend_perturbation,
-    } = delta;
-    if let Some(a) = bend_perturbation.filter(|a| !a.is_finite()) {
+    if let Some(a) = delta.bend_perturbation.filter(|a| !a.is_finite()) {
         bail!("--bend-perturbation {a}: must be a finite lift in cm (e.g. 0.01)");
     }
     if let Some(&n) = rungs.iter().find(|n| !RUNGS.contains(n)) {
@@ -468,8 +479,8 @@ pub fn run_ladder_at(
     let scenes: Vec<Scene> = rungs
         .iter()
         .map(|&n| {
-            rung_scene(n, end, delta_width).with_context(|| {
-                if n == 16 && delta_width.is_none() {
+            delta.rung_scene(n, end).with_context(|| {
+                if n == 16 && delta.width.is_none() {
                     format!(
                         "the 16³ rung needs a wider δ: pass --delta-width {REDUCED_DELTA_WIDTH} (h at 32³)"
                     )
@@ -479,23 +490,6 @@ pub fn run_ladder_at(
             })
         })
         .collect::<Result<_>>()?;
-    let scenes: Vec<Scene> = scenes
-        .into_iter()
-        .map(|mut s| {
-            // The coarse kernel is the point of the option: rungs where
-            // c = h/2, where the 4-point φ breaks (37)-(38), take it.
-            let h = s.grid().h();
-            let c = s.rod[0].delta_width.unwrap_or(h);
-            if (c / h - 0.5).abs() < 1e-9 {
-                s.domain.delta_kernel = coarse_kernel;
-            }
-            s.fluid.advection = advection;
-            if bend_perturbation.is_some() {
-                s.rod[0].bend_perturbation = bend_perturbation;
-            }
-            s
-        })
-        .collect();
     let length = scenes[0].domain.length;
     if scenes.iter().any(|s| s.domain.length != length) {
         bail!("the rungs' domains differ in length");

@@ -29,10 +29,10 @@ pub fn interaction_strength(kernel: &DeltaKernel, x: f64) -> f64 {
 }
 
 /// The least and largest [`interaction_strength`] over `samples` positions
-/// across one cell.
+/// across one cell (any cell: the weights repeat with period h).
 pub fn interaction_range(kernel: &DeltaKernel, samples: usize) -> (f64, f64) {
     (0..samples)
-        .map(|i| interaction_strength(kernel, kernel.h * (3.0 + i as f64 / samples as f64)))
+        .map(|i| interaction_strength(kernel, kernel.h * i as f64 / samples as f64))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         })

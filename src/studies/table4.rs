@@ -173,15 +173,28 @@ pub(crate) fn cached<T: Serialize + for<'de> Deserialize<'de>>(
 /// The ladder's first two rungs and their scenes: the rows that rerun a
 /// rung with one choice changed use these (the finest is too costly).
 fn first_rungs(b: &Budget) -> Result<Vec<(usize, crate::scene::Scene)>> {
+    ladder_rungs(
+        b,
+        &paper_delta(b, KernelShape::FourPoint, Advection::Upwind),
+        2,
+    )
+}
+
+/// The first `count` rungs of the ladder `delta`, with their scenes.
+fn ladder_rungs(
+    b: &Budget,
+    delta: &converge::Delta,
+    count: usize,
+) -> Result<Vec<(usize, crate::scene::Scene)>> {
     b.rungs
         .iter()
-        .take(2)
-        .map(|&n| Ok((n, converge::rung_scene(n, b.end, b.delta_width)?)))
+        .take(count)
+        .map(|&n| Ok((n, delta.rung_scene(n, b.end)?)))
         .collect()
 }
 
 /// The Δt-halving rows for the first two rungs of a ladder (`want`, from
-/// [`first_rungs`] or [`seeded_first_rungs`]), reused from `file` when it
+/// [`ladder_rungs`]), reused from `file` when it
 /// holds the same grids, steps, end, δ width and seed.
 fn time_step_rows(
     b: &Budget,
@@ -229,20 +242,6 @@ fn time_step_rows(
         }
         Ok(rows)
     })
-}
-
-/// [`first_rungs`] of the seeded ladder.
-fn seeded_first_rungs(b: &Budget) -> Result<Vec<(usize, crate::scene::Scene)>> {
-    let seed = seeded_delta(b);
-    b.rungs
-        .iter()
-        .take(2)
-        .map(|&n| {
-            let mut s = converge::rung_scene(n, b.end, seed.width)?;
-            s.rod[0].bend_perturbation = seed.bend_perturbation;
-            Ok((n, s))
-        })
-        .collect()
 }
 
 /// ‖u_upwind − u_form‖ on one grid at the ladder's end: what the paper's
@@ -326,13 +325,18 @@ pub fn run(b: &Budget, work: &Path, kind: BackendKind, gpu: &GpuOptions) -> Resu
     let seeded_dt_rows = time_step_rows(
         b,
         &work.join("table4-dt-seeded").join("rows.json"),
-        &seeded_first_rungs(b)?,
+        &ladder_rungs(b, &seeded_delta(b), 2)?,
         kind,
         gpu,
     )?;
     let adv_rows = advection_rows(b, work, kind, gpu)?;
     let place = placement_runs(b, work, kind, gpu)?;
-    let drags = placement::rung_drags(&rung_scenes(b, b.delta_width)?)?;
+    let paper = paper_delta(b, KernelShape::FourPoint, Advection::Upwind);
+    let scenes: Vec<_> = ladder_rungs(b, &paper, b.rungs.len())?
+        .into_iter()
+        .map(|(_, s)| s)
+        .collect();
+    let drags = placement::rung_drags(&scenes)?;
     // Only the paper's kernel is compared at earlier times too.
     let four = ladder(
         b,
@@ -800,13 +804,6 @@ fn seeded_delta(b: &Budget) -> converge::Delta {
     }
 }
 
-fn rung_scenes(b: &Budget, width: Option<f64>) -> Result<Vec<crate::scene::Scene>> {
-    b.rungs
-        .iter()
-        .map(|&n| converge::rung_scene(n, b.end, width))
-        .collect()
-}
-
 /// The placement runs: the paper's ring on the first two rungs as in the
 /// ladder, moved by half a cell and with twice the points; the seeded ring
 /// on the coarsest rung as in the ladder and moved.
@@ -822,7 +819,7 @@ fn placement_runs(
             runs.push((s.clone(), v));
         }
     }
-    let (_, seeded) = seeded_first_rungs(b)?.remove(0);
+    let (_, seeded) = ladder_rungs(b, &seeded_delta(b), 1)?.remove(0);
     for v in [Variant::AsLadder, Variant::Moved] {
         runs.push((seeded.clone(), v));
     }
