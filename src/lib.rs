@@ -16,8 +16,12 @@
 //! - `output`: the run directory, its writers and file formats.
 //! - `render`: the headless renderer.
 //! - `studies`: commands built on runs (bench, converge, check-dt, sweep,
-//!   validate, movie).
+//!   movie).
+//! - `cli` (feature `cli`): the command line: argument structs, the
+//!   progress display, Ctrl-C and the printer for log records.
 
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod device;
 pub mod fluid;
 pub mod output;

@@ -36,7 +36,8 @@ pub fn phi_hat(r: f64) -> f64 {
 }
 
 /// Which φ the δ of (36) is built from (`domain.delta_kernel`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum KernelShape {
     /// The paper's 4-point φ of (36): C¹; (37)-(38) hold when c/h is an integer.
     #[default]

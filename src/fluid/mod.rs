@@ -16,4 +16,4 @@ pub use advection::Advection;
 pub use backend::{FluidBackend, FluidSummary, Precision, RodCoupling, RodVelocity};
 pub use cpu::CpuFluid;
 pub use grid::{FluidParams, Grid, VectorField};
-pub use select::{BackendKind, GpuOptions, create};
+pub use select::{Backend, BackendKind, GpuOptions, create};

@@ -4,12 +4,12 @@
 use crate::fluid::{FluidBackend, Precision};
 
 /// Which backend a run asks for.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum BackendKind {
     /// A hardware GPU when there is one, else the CPU backend.
+    #[default]
     Auto,
     /// The f64 CPU backend (rustfft + rayon).
     Cpu,
@@ -37,14 +37,50 @@ impl Default for GpuOptions {
     }
 }
 
+/// The backend a command asks for: which kind, and the GPU choices that
+/// apply when it is the GPU.
+#[derive(Clone, Debug, Default)]
+pub struct Backend {
+    pub kind: BackendKind,
+    pub gpu: GpuOptions,
+}
+
+impl Backend {
+    /// The f64 CPU backend.
+    pub fn cpu() -> Backend {
+        Backend::of(BackendKind::Cpu)
+    }
+
+    /// The GPU backend on the adapter wgpu ranks first (a software one too).
+    pub fn gpu() -> Backend {
+        Backend::of(BackendKind::Gpu)
+    }
+
+    /// `kind` with the default GPU choices.
+    pub fn of(kind: BackendKind) -> Backend {
+        Backend {
+            kind,
+            gpu: GpuOptions::default(),
+        }
+    }
+
+    /// The same GPU choices on another kind.
+    pub fn with_kind(&self, kind: BackendKind) -> Backend {
+        Backend {
+            kind,
+            gpu: self.gpu.clone(),
+        }
+    }
+}
+
 /// Build the backend a validated scene runs on. `auto` takes a hardware GPU
 /// when there is one and the CPU otherwise; `gpu` also accepts a software
 /// adapter (lavapipe), which is how the tests run the GPU code without one.
 pub fn create(
-    kind: BackendKind,
+    backend: &Backend,
     scene: &crate::scene::Scene,
-    gpu: &GpuOptions,
 ) -> anyhow::Result<Box<dyn FluidBackend>> {
+    let gpu = &backend.gpu;
     let params = crate::fluid::FluidParams {
         grid: scene.grid(),
         density: scene.fluid.density,
@@ -65,7 +101,7 @@ pub fn create(
             ctx, params, gpu.fft, gpu.tuning,
         )?))
     };
-    match kind {
+    match backend.kind {
         BackendKind::Cpu => open_cpu(),
         BackendKind::Gpu => open_gpu(),
         BackendKind::Auto => {

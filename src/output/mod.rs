@@ -11,6 +11,7 @@ pub mod checkpoint;
 pub mod diagnostics;
 pub mod fields;
 pub mod frames;
+pub mod markdown;
 pub mod plot;
 pub mod rod;
 pub mod run_json;

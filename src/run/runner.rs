@@ -11,11 +11,11 @@ use anyhow::{Context, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// The user interrupted the run (Ctrl-C); a checkpoint was written.
+/// The user interrupted the run (Ctrl-C); a checkpoint was written in
+/// `dir`. How to go on is the caller's to say (the command line names
+/// `ibrod resume`, Python `Simulation.resume`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error(
-    "interrupted at step {step} (t = {time} s); a checkpoint was written: continue with `ibrod resume {dir}`"
-)]
+#[error("interrupted at step {step} (t = {time} s); a checkpoint was written in {dir}")]
 pub struct Interrupted {
     pub step: u64,
     pub time: f64,
@@ -359,7 +359,7 @@ impl Runner {
 }
 
 fn warn(info: &mut RunInfo, w: super::checks::Warning) {
-    eprintln!("warning: {}", w.message);
+    log::warn!("{}", w.message);
     match w.crossing {
         Some(c) => info.crossings.push(c),
         None if !w.passages.is_empty() => info.passages.extend(w.passages),

@@ -8,7 +8,7 @@ use super::runner::{Begin, Outcome, Progress, Runner, Writer};
 use super::schedule::Schedule;
 use super::simulation::Simulation;
 use crate::fluid::gpu::fluid::FftKind;
-use crate::fluid::{BackendKind, FluidBackend, GpuOptions};
+use crate::fluid::{Backend, BackendKind, FluidBackend, GpuOptions};
 use crate::output::{RunDir, checkpoint, diagnostics, run_json, writers};
 use crate::scene::Scene;
 use anyhow::Result;
@@ -23,6 +23,9 @@ pub struct Session {
     pub runner: Runner,
     /// Notes for the user from opening (skipped checkpoints, precision).
     pub notes: Vec<String>,
+    /// Where [`Session::run`] ends: given once, when the run is opened
+    /// (a resumed run's comes from its run.json).
+    end_step: u64,
 }
 
 impl Session {
@@ -31,17 +34,22 @@ impl Session {
     pub fn create(
         key: &str,
         scene: &Scene,
-        kind: BackendKind,
-        gpu: &GpuOptions,
+        backend: &Backend,
         end_step: u64,
         out: &Path,
         force: bool,
     ) -> Result<Session> {
-        let fluid = open_backend(kind, scene, gpu)?;
+        let fluid = crate::fluid::create(backend, scene)?;
         let dir = RunDir::create(out, force)?;
         let mut sim = Simulation::new(scene, fluid);
         sim.scene_key = key.into();
-        let mut info = RunInfo::new(key, &sim.scene, kind, sim.backend.as_ref(), end_step);
+        let mut info = RunInfo::new(
+            key,
+            &sim.scene,
+            backend.kind,
+            sim.backend.as_ref(),
+            end_step,
+        );
         let (writers, warnings) = writers::for_scene(&sim.scene, &dir)?;
         warn_all(&mut info, warnings);
         let runner = Runner {
@@ -57,6 +65,7 @@ impl Session {
             dir: Some(dir),
             runner,
             notes: Vec::new(),
+            end_step,
         })
     }
 
@@ -75,7 +84,7 @@ impl Session {
         {
             gpu.fft = fft;
         }
-        let fluid = open_backend(kind, &ck.header.scene, &gpu)?;
+        let fluid = crate::fluid::create(&Backend { kind, gpu }, &ck.header.scene)?;
         let precision = fluid.precision();
         if precision != ck.header.precision {
             notes.push(format!(
@@ -104,6 +113,7 @@ impl Session {
             dir_label: run_dir.path.display().to_string(),
         };
         Ok(Session {
+            end_step: info.end_step,
             sim,
             info,
             dir: Some(run_dir),
@@ -115,14 +125,9 @@ impl Session {
     /// A run that writes nothing (bench, converge, check-dt): the standard
     /// stops (non-finite state, CFL) and no diagnostic rows unless `rows`
     /// asks for them.
-    pub fn detached(
-        scene: &Scene,
-        kind: BackendKind,
-        gpu: &GpuOptions,
-        rows: Schedule,
-    ) -> Result<Session> {
-        let fluid = open_backend(kind, scene, gpu)?;
-        Ok(Session::detached_on(scene, kind, fluid, rows))
+    pub fn detached(scene: &Scene, backend: &Backend, rows: Schedule) -> Result<Session> {
+        let fluid = crate::fluid::create(backend, scene)?;
+        Ok(Session::detached_on(scene, backend.kind, fluid, rows))
     }
 
     /// [`Session::detached`] on a backend already built (e.g. one with
@@ -149,6 +154,7 @@ impl Session {
             dir: None,
             runner,
             notes: Vec::new(),
+            end_step: steps,
         }
     }
 
@@ -160,20 +166,24 @@ impl Session {
         self.runner.checks.push(c);
     }
 
-    /// Run to `end_step` (Ctrl-C through `stop`); may be called again to go on.
-    pub fn run(
-        &mut self,
-        end_step: u64,
-        stop: &AtomicBool,
-        progress: &mut dyn FnMut(&Progress),
-    ) -> Outcome {
+    /// Run to the end step the session was opened with (Ctrl-C through
+    /// `stop`).
+    pub fn run(&mut self, stop: &AtomicBool, progress: &mut dyn FnMut(&Progress)) -> Outcome {
+        let end = self.end_step;
         self.runner
-            .run(&mut self.sim, &mut self.info, end_step, stop, progress)
+            .run(&mut self.sim, &mut self.info, end, stop, progress)
     }
 
-    /// Run to `end_step` with no Ctrl-C and no progress report.
-    pub fn run_quietly(&mut self, end_step: u64) -> Outcome {
-        self.run(end_step, &AtomicBool::new(false), &mut |_| {})
+    /// Advance to `step` with no Ctrl-C and no progress report; may be
+    /// called again to go on (a study that samples a run in stages).
+    pub fn run_quietly(&mut self, step: u64) -> Outcome {
+        self.runner.run(
+            &mut self.sim,
+            &mut self.info,
+            step,
+            &AtomicBool::new(false),
+            &mut |_| {},
+        )
     }
 }
 
@@ -206,18 +216,9 @@ fn belongs_to(h: &checkpoint::Header, info: &RunInfo, dir: &Path) -> Result<()> 
 /// Print and record warnings from opening a run.
 fn warn_all(info: &mut RunInfo, warnings: Vec<String>) {
     for w in warnings {
-        eprintln!("warning: {w}");
+        log::warn!("{w}");
         info.warnings.push(w);
     }
-}
-
-/// The backend of a validated scene.
-fn open_backend(
-    kind: BackendKind,
-    scene: &Scene,
-    gpu: &GpuOptions,
-) -> Result<Box<dyn FluidBackend>> {
-    crate::fluid::create(kind, scene, gpu)
 }
 
 /// The FFT run.json names.

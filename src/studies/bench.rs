@@ -5,7 +5,7 @@
 //! measured copy bandwidth, how far the step is from its byte floor
 //! (docs/numerics.md §14).
 
-use crate::fluid::{BackendKind, GpuOptions, create};
+use crate::fluid::{Backend, BackendKind, create};
 use crate::run::{Run, Schedule, Session, Writer};
 use crate::scene::{BUILTIN, Scene};
 use anyhow::{Context, Result};
@@ -178,8 +178,7 @@ pub struct BenchOutputs<'a> {
 
 /// Measure every grid size of `cells` (3 warm-up steps, then `steps` timed).
 pub fn measure(
-    kind: BackendKind,
-    gpu: &GpuOptions,
+    backend: &Backend,
     cells: &[usize],
     points: &[usize],
     rings: &[usize],
@@ -209,20 +208,20 @@ pub fn measure(
         let scene = scene_for_rings(n, np, k)?;
         // A size that does not fit the adapter (or that the FFT does not
         // support) is reported and the other sizes are still measured.
-        let mut backend = match create(kind, &scene, gpu) {
+        let mut fluid = match create(backend, &scene) {
             Ok(b) => b,
             Err(e) if cells.len() > 1 => {
-                eprintln!("bench: {n}³ not measured: {e:#}");
+                log::error!("bench: {n}³ not measured: {e:#}");
                 skipped.push((n, format!("{e:#}")));
                 continue;
             }
             Err(e) => return Err(e),
         };
-        let name = backend.describe();
-        let profiled = backend.enable_profiling().is_ok();
-        let bytes = backend.bytes_per_step();
-        let phase_bytes = backend.phase_bytes();
-        let mut session = Session::detached_on(&scene, kind, backend, Schedule::NEVER);
+        let name = fluid.describe();
+        let profiled = fluid.enable_profiling().is_ok();
+        let bytes = fluid.bytes_per_step();
+        let phase_bytes = fluid.phase_bytes();
+        let mut session = Session::detached_on(&scene, backend.kind, fluid, Schedule::NEVER);
         session
             .run_quietly(3)
             .into_result()
@@ -289,8 +288,7 @@ pub fn measure(
 
 /// `ibrod bench`: measure, print the table, write what `outputs` asks for.
 pub fn run(
-    kind: BackendKind,
-    gpu: &GpuOptions,
+    backend: &Backend,
     cells: &[usize],
     points: &[usize],
     rings: &[usize],
@@ -300,25 +298,22 @@ pub fn run(
     if outputs.section.is_some() && outputs.markdown.is_none() {
         anyhow::bail!("--section needs --markdown FILE (the file whose section to replace)");
     }
-    println!("ibrod bench on {}", machine_description());
-    let report = measure(kind, gpu, cells, points, rings, steps)?;
+    log::info!("ibrod bench on {}", machine_description());
+    let report = measure(backend, cells, points, rings, steps)?;
     print_table(&report);
     if let Some(path) = outputs.json {
         std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
             .with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote {}", path.display());
+        log::info!("wrote {}", path.display());
     }
     if let Some(path) = outputs.markdown {
-        let md = markdown(
-            &report,
-            &command_line(kind, gpu, cells, points, rings, steps),
-        );
+        let md = markdown(&report, &command_line(backend, cells, points, rings, steps));
         match outputs.section {
             Some(name) => replace_section(path, name, &md)?,
             None => std::fs::write(path, md)
                 .with_context(|| format!("cannot write {}", path.display()))?,
         }
-        println!("wrote {}", path.display());
+        log::info!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -368,9 +363,9 @@ fn print_table(report: &BenchReport) {
     let mut backends: Vec<&str> = rows.iter().map(|r| r.backend.as_str()).collect();
     backends.dedup();
     for b in backends {
-        println!("backend: {b}");
+        log::info!("backend: {b}");
     }
-    println!(
+    log::info!(
         "{:>6} {:>5} {:>7} {:>10} {:>10} {:>9} {:>10} {:>12} {:>10} {:>9}",
         "cells",
         "rings",
@@ -384,7 +379,7 @@ fn print_table(report: &BenchReport) {
         "GB/s"
     );
     for r in rows {
-        println!(
+        log::info!(
             "{:>6} {:>5} {:>7} {:>10.3} {:>10.3} {:>9.1} {:>10.3} {:>12.3} {:>10.1} {:>9.2}",
             r.cells,
             r.rings,
@@ -399,7 +394,7 @@ fn print_table(report: &BenchReport) {
         );
     }
     if rows.iter().any(|r| !r.phases_ms.is_empty()) {
-        println!("device time per phase (ms, timestamp queries):");
+        log::info!("device time per phase (ms, timestamp queries):");
         for r in rows.iter().filter(|r| !r.phases_ms.is_empty()) {
             let parts: Vec<String> = r
                 .phases_ms
@@ -407,7 +402,7 @@ fn print_table(report: &BenchReport) {
                 .map(|(k, v)| format!("{k} {v:.3}"))
                 .collect();
             let total: f64 = r.phases_ms.iter().map(|(_, v)| v).sum();
-            println!(
+            log::info!(
                 "  {:>4}³: {}  (sum {total:.3}; rest of the step is upload, read-back and host)",
                 r.cells,
                 parts.join(", ")
@@ -415,7 +410,7 @@ fn print_table(report: &BenchReport) {
         }
     }
     for r in rows.iter().filter(|r| !r.phase_bytes.is_empty()) {
-        println!(
+        log::info!(
             "{}³ against the byte floor (docs/numerics.md §14): device copy bandwidth {} GB/s, \
              floor {} ms, step {:.3} ms = {} × floor",
             r.cells,
@@ -428,12 +423,16 @@ fn print_table(report: &BenchReport) {
             r.median_ms_per_step,
             opt(r.floor_ratio, 2)
         );
-        println!(
+        log::info!(
             "  {:<12} {:>9} {:>10} {:>9} {:>9}",
-            "phase", "ms", "MB", "GB/s", "× floor"
+            "phase",
+            "ms",
+            "MB",
+            "GB/s",
+            "× floor"
         );
         for p in phase_lines(r) {
-            println!(
+            log::info!(
                 "  {:<12} {:>9} {:>10.2} {:>9} {:>9}",
                 p.name,
                 opt(p.ms, 3),
@@ -447,8 +446,7 @@ fn print_table(report: &BenchReport) {
 
 /// The `ibrod bench` command line that reproduces a report.
 fn command_line(
-    kind: BackendKind,
-    gpu: &GpuOptions,
+    backend: &Backend,
     cells: &[usize],
     points: &[usize],
     rings: &[usize],
@@ -462,7 +460,7 @@ fn command_line(
     };
     let mut c = format!(
         "ibrod bench --backend {} --cells {} --steps {steps}",
-        format!("{kind:?}").to_lowercase(),
+        format!("{:?}", backend.kind).to_lowercase(),
         list(cells)
     );
     if !points.is_empty() {
@@ -471,9 +469,9 @@ fn command_line(
     if rings != [1] {
         c += &format!(" --rings {}", list(rings));
     }
-    if kind != BackendKind::Cpu {
-        c += &format!(" --fft {}", format!("{:?}", gpu.fft).to_lowercase());
-        if !gpu.tuning.fuse_z_solve && !gpu.tuning.fold_rhs {
+    if backend.kind != BackendKind::Cpu {
+        c += &format!(" --fft {}", format!("{:?}", backend.gpu.fft).to_lowercase());
+        if !backend.gpu.tuning.fuse_z_solve && !backend.gpu.tuning.fold_rhs {
             c += " --separate-passes";
         }
     }
@@ -589,20 +587,23 @@ pub fn markdown(report: &BenchReport, command: &str) -> String {
 /// Replace the text between `<!-- bench:NAME -->` and `<!-- /bench:NAME -->`
 /// in `path` with `body`; both markers must be there already.
 pub fn replace_section(path: &Path, name: &str, body: &str) -> Result<()> {
+    use crate::output::markdown::{Found, Region};
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let (open, close) = (
-        format!("<!-- bench:{name} -->"),
-        format!("<!-- /bench:{name} -->"),
-    );
-    let (Some(a), Some(b)) = (text.find(&open), text.find(&close)) else {
+    let region = Region::new("bench", name);
+    let (open, close) = (&region.open, &region.close);
+    let Some(new) = region.replace(&text, body) else {
+        if region.find(&text) == Found::Broken
+            && text.contains(open.as_str())
+            && text.contains(close.as_str())
+        {
+            anyhow::bail!("{}: {close} comes before {open}", path.display());
+        }
         anyhow::bail!(
             "{} has no section '{name}': it needs the lines {open} and {close} around the place to fill",
             path.display()
         );
     };
-    anyhow::ensure!(a < b, "{}: {close} comes before {open}", path.display());
-    let new = format!("{}{open}\n{body}{}", &text[..a], &text[b..]);
     crate::output::write_atomically(path, |w| Ok(std::io::Write::write_all(w, new.as_bytes())?))
 }
 

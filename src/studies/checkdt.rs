@@ -4,7 +4,7 @@
 //! trial is unstable when it stops (non-finite state, CFL > 1) or when the
 //! total energy, which the viscous system can only dissipate, grows.
 
-use crate::fluid::{BackendKind, GpuOptions};
+use crate::fluid::Backend;
 use crate::run::checks::Look;
 use crate::run::{Blowup, Check, Ending, Schedule, Session, Verdict};
 use crate::scene::Scene;
@@ -48,18 +48,12 @@ pub struct Outcome {
 
 /// Run `steps` steps of `scene` with time step `dt` and judge stability:
 /// the run's own stops (non-finite state, CFL), and [`EnergyGrowth`].
-pub fn trial(
-    scene: &Scene,
-    dt: f64,
-    steps: u64,
-    kind: BackendKind,
-    gpu: &GpuOptions,
-) -> Result<Trial> {
+pub fn trial(scene: &Scene, dt: f64, steps: u64, backend: &Backend) -> Result<Trial> {
     let mut s = scene.clone();
     s.time.dt = dt;
     s.time.end = dt * steps as f64;
     let rows = Schedule::snapshots(s.output.diagnostics_every.max(1));
-    let mut session = Session::detached(&s, kind, gpu, rows)?;
+    let mut session = Session::detached(&s, backend, rows)?;
     let stats = Rc::new(RefCell::new(Stats::default()));
     session.add_check(Box::new(EnergyGrowth {
         first: None,
@@ -140,8 +134,7 @@ pub fn search(
     scene: &Scene,
     steps: u64,
     refine: u32,
-    kind: BackendKind,
-    gpu: &GpuOptions,
+    backend: &Backend,
     report: &mut dyn FnMut(&Trial),
 ) -> Result<Outcome> {
     ensure!(
@@ -153,7 +146,7 @@ pub fn search(
     let dt0 = scene.time.dt;
     let mut trials = Vec::new();
     let mut run = |dt: f64, trials: &mut Vec<Trial>| -> Result<bool> {
-        let t = trial(scene, dt, steps, kind, gpu)?;
+        let t = trial(scene, dt, steps, backend)?;
         report(&t);
         let ok = t.stable;
         trials.push(t);
@@ -234,16 +227,17 @@ pub fn verdict(o: &Outcome, steps: u64) -> String {
     }
 }
 
-/// Print the trial table.
-pub fn print_trial_header() {
-    println!(
+/// The trial table's heading.
+pub fn trial_header() -> String {
+    format!(
         "{:>11} {:>6} {:>8} {:>10} {:>8} {:>10} {:>8}  reason",
         "dt", "steps", "stable", "ΔE/E0", "max CFL", "ΔL/L", "wall s"
-    );
+    )
 }
 
-pub fn print_trial(t: &Trial) {
-    println!(
+/// One trial as a row of the table under [`trial_header`].
+pub fn trial_row(t: &Trial) -> String {
+    format!(
         "{:>11.4e} {:>6} {:>8} {:>10.2e} {:>8.3} {:>10.2e} {:>8.2}  {}",
         t.dt,
         t.steps,
@@ -253,5 +247,5 @@ pub fn print_trial(t: &Trial) {
         t.length_drift,
         t.wall_s,
         t.reason
-    );
+    )
 }

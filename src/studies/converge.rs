@@ -7,7 +7,7 @@
 
 use crate::fluid::VectorField;
 use crate::fluid::delta::KernelShape;
-use crate::fluid::{Advection, BackendKind, GpuOptions, Precision};
+use crate::fluid::{Advection, Backend, BackendKind, Precision};
 use crate::run::{Schedule, Session};
 use crate::scene::{Scene, steps_for};
 use anyhow::{Context, Result, bail};
@@ -307,12 +307,8 @@ pub struct Report {
 pub const MOTION_EVERY_S: f64 = 1.0;
 
 /// Run one rung to the scene's end; its row (no L² yet) and final velocity.
-pub fn run_rung(
-    scene: &Scene,
-    kind: BackendKind,
-    gpu: &GpuOptions,
-) -> Result<(RungRow, VectorField)> {
-    let (row, mut u) = run_rung_at(scene, kind, gpu, &[])?;
+pub fn run_rung(scene: &Scene, backend: &Backend) -> Result<(RungRow, VectorField)> {
+    let (row, mut u) = run_rung_at(scene, backend, &[])?;
     let last = u.pop().expect("run_rung_at returns the final field");
     Ok((row, last))
 }
@@ -323,14 +319,13 @@ pub fn run_rung(
 /// same sequence of steps as going straight to the end.
 pub fn run_rung_at(
     scene: &Scene,
-    kind: BackendKind,
-    gpu: &GpuOptions,
+    backend: &Backend,
     at: &[f64],
 ) -> Result<(RungRow, Vec<VectorField>)> {
     let n = scene.domain.cells;
     let end = scene.time.end;
     let dt = scene.time.dt;
-    let mut session = Session::detached(scene, kind, gpu, Schedule::NEVER)
+    let mut session = Session::detached(scene, backend, Schedule::NEVER)
         .with_context(|| format!("convergence rung {n}³"))?;
     let name = session.sim.backend.describe();
     let precision = session.sim.backend.precision();
@@ -419,12 +414,11 @@ pub fn run_rung_at(
 pub fn run_ladder(
     rungs: &[usize],
     end: f64,
-    kinds: &[BackendKind],
-    gpu: &GpuOptions,
+    backends: &[Backend],
     delta: Delta,
     precision: bool,
 ) -> Result<Report> {
-    run_ladder_at(rungs, Times { end, at: &[] }, kinds, gpu, delta, precision)
+    run_ladder_at(rungs, Times { end, at: &[] }, backends, delta, precision)
 }
 
 /// When a ladder compares its rungs: at `end`, and at each earlier time of
@@ -442,8 +436,7 @@ pub struct Times<'a> {
 pub fn run_ladder_at(
     rungs: &[usize],
     times: Times,
-    kinds: &[BackendKind],
-    gpu: &GpuOptions,
+    backends: &[Backend],
     delta: Delta,
     precision: bool,
 ) -> Result<Report> {
@@ -460,7 +453,7 @@ pub fn run_ladder_at(
     if rungs.len() < 2 {
         bail!("a convergence ladder needs at least two rungs (three for ratios)");
     }
-    if kinds.is_empty() {
+    if backends.is_empty() {
         bail!("no backend given");
     }
     for w in rungs.windows(2) {
@@ -507,11 +500,11 @@ pub fn run_ladder_at(
         .collect();
     // The coarsest rung's field of each backend, for the precision row.
     let mut coarsest: Vec<(Precision, usize, VectorField)> = Vec::new();
-    for &kind in kinds {
+    for backend in backends {
         let first = rows.len();
         let mut prev: Option<Vec<VectorField>> = None;
         for scene in &scenes {
-            let (row, fields) = run_rung_at(scene, kind, gpu, at)?;
+            let (row, fields) = run_rung_at(scene, backend, at)?;
             let (u, before) = fields.split_last().expect("the end's field");
             for (c, f) in earlier.iter_mut().zip(before) {
                 c.norms.push(Some(l2_norm(f, length)));
@@ -562,7 +555,7 @@ pub fn run_ladder_at(
                 Precision::F64 => BackendKind::Cpu,
                 Precision::F32 => BackendKind::Gpu,
             };
-            match run_rung(&scenes[0], kind, gpu) {
+            match run_rung(&scenes[0], &backends[0].with_kind(kind)) {
                 Ok((row, u)) => {
                     coarsest.push((row.precision, rows.len(), u));
                     rows.push(row);
@@ -629,13 +622,8 @@ fn check_times(at: &[f64], end: f64) -> Result<()> {
     Ok(())
 }
 
-/// Print the per-rung table, the ratio table (the paper's Table 4) and the
+/// The per-rung table, the ratio table (the paper's Table 4) and the
 /// precision row.
-pub fn print_report(r: &Report) {
-    print!("{}", report_text(r));
-}
-
-/// The text of [`print_report`].
 pub fn report_text(r: &Report) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
@@ -840,8 +828,7 @@ fn short_backend(name: &str) -> String {
 pub fn run(
     rungs: &[usize],
     times: Times,
-    kinds: &[BackendKind],
-    gpu: &GpuOptions,
+    backends: &[Backend],
     delta: Delta,
     precision: bool,
     out: &Path,
@@ -858,18 +845,18 @@ pub fn run(
             );
         }
     }
-    let report = run_ladder_at(rungs, times, kinds, gpu, delta, precision)?;
-    print_report(&report);
+    let report = run_ladder_at(rungs, times, backends, delta, precision)?;
+    log::info!("{}", report_text(&report).trim_end_matches('\n'));
     std::fs::write(&json, serde_json::to_string_pretty(&report)? + "\n")
         .with_context(|| format!("cannot write {}", json.display()))?;
-    println!("wrote {}", json.display());
+    log::info!("wrote {}", json.display());
     let title = format!(
         "Speed against error at t = {} s (error of N³: |u_N - u_2N|)",
         report.end
     );
     match crate::output::plot::plot_error_vs_cost(&cost_points(&report), &title, &png) {
-        Ok(()) => println!("wrote {}", png.display()),
-        Err(e) => eprintln!("warning: no {}: {e:#}", png.display()),
+        Ok(()) => log::info!("wrote {}", png.display()),
+        Err(e) => log::warn!("no {}: {e:#}", png.display()),
     }
     Ok(report)
 }

@@ -5,7 +5,7 @@
 //! criterion; the sweep writes a summary table and a montage of the final
 //! shapes (rows and columns are the swept parameters).
 
-use crate::fluid::{BackendKind, GpuOptions};
+use crate::fluid::{Backend, BackendKind};
 use crate::output::{files_by_step, read_rod_csv};
 use crate::render::{Frame, Renderer, RodView, draw_text, text_size};
 use crate::rod::topology;
@@ -604,8 +604,7 @@ fn fmt_value(v: f64) -> String {
 pub fn run(
     plan: &Plan,
     dir: &Path,
-    kind: BackendKind,
-    gpu: &GpuOptions,
+    backend: &Backend,
     force: bool,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&str, &Progress),
@@ -628,17 +627,11 @@ pub fn run(
     for (k, (name, row, col, scene)) in cases.iter().enumerate() {
         let case_dir = dir.join(name);
         let label = format!("[{}/{}] {name}", k + 1, cases.len());
-        let run = run_or_reuse(
-            scene,
-            &plan.scene_key,
-            &case_dir,
-            kind,
-            gpu,
-            stop,
-            &mut |p| progress(&label, p),
-        )?;
+        let run = run_or_reuse(scene, &plan.scene_key, &case_dir, backend, stop, &mut |p| {
+            progress(&label, p)
+        })?;
         if run.reused {
-            println!(
+            log::info!(
                 "{label}: reusing the completed run in {}",
                 case_dir.display()
             );
@@ -648,7 +641,7 @@ pub fn run(
             Some(Ending::Completed) | None => {}
             Some(e) => {
                 if let Err(e) = e.into_result() {
-                    eprintln!("{label}: {e:#}");
+                    log::error!("{label}: {e:#}");
                 }
             }
         }
@@ -660,7 +653,7 @@ pub fn run(
         if summary.backend.is_empty() {
             summary.backend = read_info(&case_dir).map(|i| i.backend).unwrap_or_default();
         }
-        println!("{label}: {}", describe(&result));
+        log::info!("{label}: {}", describe(&result));
         summary.cases.push(result);
         finals.push(last);
         write_summary(dir, &summary)?;
@@ -670,7 +663,7 @@ pub fn run(
     }
     match montage(&summary, &finals, &plan.base, &dir.join("montage.png")) {
         Ok(()) => {}
-        Err(e) => eprintln!("warning: no montage.png: {e:#}"),
+        Err(e) => log::warn!("no montage.png: {e:#}"),
     }
     if let Some(i) = interrupted {
         return Err(anyhow::Error::new(i));
@@ -905,12 +898,11 @@ pub fn run_or_reuse(
     scene: &Scene,
     key: &str,
     case_dir: &Path,
-    kind: BackendKind,
-    gpu: &GpuOptions,
+    backend: &Backend,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<CaseRun> {
-    if let Some((result, last)) = reuse(case_dir, scene, kind) {
+    if let Some((result, last)) = reuse(case_dir, scene, backend.kind) {
         return Ok(CaseRun {
             result,
             last,
@@ -925,10 +917,10 @@ pub fn run_or_reuse(
             .with_context(|| format!("cannot clear {}", case_dir.display()))?;
     }
     let steps = scene.steps();
-    let mut session = Session::create(key, scene, kind, gpu, steps, case_dir, true)?;
-    let outcome = session.run(steps, stop, progress);
+    let mut session = Session::create(key, scene, backend, steps, case_dir, true)?;
+    let outcome = session.run(stop, progress);
     for u in &outcome.unwritten {
-        eprintln!("warning: could not write {u}");
+        log::warn!("could not write {u}");
     }
     let sim = &session.sim;
     let rod = &sim.rods[0].rod;

@@ -2,8 +2,8 @@
 //! rings, the `ibrod` binary, error norms, and the one rule for tests that
 //! need a GPU adapter ([`skip_without_gpu`]).
 //!
-//! Each test file includes this module with `mod common;`; no file uses
-//! every helper.
+//! Each test binary includes this module (`tests/it`, `tests/slow`, the
+//! validation harness's tests); no binary uses every helper.
 #![allow(dead_code)]
 
 use glam::{DMat3, DQuat, DVec3};
@@ -96,9 +96,14 @@ pub fn ring(
         .unzip()
 }
 
-/// The `ibrod` binary of this build.
+/// The `ibrod` binary of this build. Only the `ibrod` package's tests
+/// have it (cargo names it to them); the validation harness's tests share
+/// this module for its other helpers.
 pub fn ibrod() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ibrod"))
+    Command::new(
+        option_env!("CARGO_BIN_EXE_ibrod")
+            .expect("only the ibrod package's tests run the ibrod binary"),
+    )
 }
 
 /// Assert that a command succeeded (showing both streams if not) and

@@ -21,7 +21,8 @@ use anyhow::{Context, Result, bail, ensure};
 use glam::DVec3;
 
 /// Which GPU FFT to use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum FftKind {
     /// The fastest that works on this adapter.
@@ -721,7 +722,7 @@ impl FluidBackend for GpuFluid {
         match super::floor::measure_copy_bandwidth(&self.ctx) {
             Ok(b) => Some(b.gb_per_s),
             Err(e) => {
-                eprintln!("bandwidth not measured: {e:#}");
+                log::error!("bandwidth not measured: {e:#}");
                 None
             }
         }

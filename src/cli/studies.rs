@@ -1,0 +1,286 @@
+//! The commands built on many runs: bench, converge, sweep, check-dt.
+
+use super::{BackendArgs, GpuArgs, STOP, catch_ctrlc, interrupted, stamped};
+use crate::fluid::{Advection, BackendKind, delta::KernelShape};
+use crate::run::Progress;
+use crate::scene::Scene;
+use crate::studies::{bench, checkdt, converge, sweep};
+use anyhow::Result;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    backend: BackendArgs,
+    /// Grid sizes N (N³ cells), comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "32,64")]
+    cells: Vec<usize>,
+    /// Rod points per size, comma separated (default: 100·N/32, as in the paper's Table 3).
+    #[arg(long, value_delimiter = ',')]
+    points: Vec<usize>,
+    /// Rings per scene, comma separated: each size is measured with each
+    /// count (rings on a lattice, each of radius ≤ 0.3·L/m, the same Δs).
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    rings: Vec<usize>,
+    /// Timed steps per size (after 3 warm-up steps).
+    #[arg(long, default_value_t = 20)]
+    steps: usize,
+    /// Also write the results as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Also write the results as Markdown (machine line, command, tables).
+    #[arg(long)]
+    markdown: Option<PathBuf>,
+    /// Replace the section between `<!-- bench:NAME -->` and `<!-- /bench:NAME -->`
+    /// of the --markdown file (e.g. README.md) instead of writing the whole file.
+    #[arg(long, requires = "markdown")]
+    section: Option<String>,
+}
+
+impl BenchArgs {
+    pub fn exec(self) -> Result<()> {
+        bench::run(
+            &self.backend.backend(),
+            &self.cells,
+            &self.points,
+            &self.rings,
+            self.steps,
+            &bench::BenchOutputs {
+                json: self.json.as_deref(),
+                markdown: self.markdown.as_deref(),
+                section: self.section.as_deref(),
+            },
+        )
+    }
+}
+
+#[derive(clap::Args)]
+pub struct ConvergeArgs {
+    /// Grid sizes N (N³ cells), comma separated, each double the previous (16, 32, 64, 128, 256).
+    #[arg(long, value_delimiter = ',', default_value = "32,64,128")]
+    rungs: Vec<usize>,
+    /// Compare the velocity fields at this simulated time (s); the paper uses 40.
+    #[arg(long, default_value_t = 40.0)]
+    end: f64,
+    /// Also compare at these earlier times (s), comma separated and increasing (e.g. 10,20,30): a one-time
+    /// difference means little when the rungs' rings are at different stages of their motion.
+    #[arg(long, value_delimiter = ',')]
+    at: Vec<f64>,
+    /// Backends, comma separated: each runs the whole ladder (e.g. cpu,gpu).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "auto")]
+    backend: Vec<BackendKind>,
+    #[command(flatten)]
+    gpu: GpuArgs,
+    /// Physical δ width c for every rung (default: the scenes' h₆₄; use 0.3125 with a 16³ rung).
+    #[arg(long)]
+    delta_width: Option<f64>,
+    /// φ of the δ kernel on rungs where c = h/2 (the 4-point φ breaks (37)-(38) there; the hat keeps them).
+    #[arg(long, value_enum, default_value = "four-point")]
+    coarse_kernel: KernelShape,
+    /// The form of u·∇u on every rung (the paper's is upwind, first order in h).
+    #[arg(long, value_enum, default_value = "upwind")]
+    advection: Advection,
+    /// Lift every rung's ring out of its plane by A sin(2s/r0), cm: a seed of the figure-eight mode larger
+    /// than the discretisation's own, so the rungs leave the circle together (the paper's ring has none).
+    #[arg(long)]
+    bend_perturbation: Option<f64>,
+    /// Skip the f32 GPU against f64 CPU comparison on the coarsest rung.
+    #[arg(long)]
+    no_precision: bool,
+    /// Directory for converge.json and converge.png (default: ./runs/converge-<start time>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+impl ConvergeArgs {
+    pub fn exec(self) -> Result<()> {
+        let gpu = self.gpu.options();
+        let backends: Vec<_> = self
+            .backend
+            .iter()
+            .map(|&kind| crate::fluid::Backend {
+                kind,
+                gpu: gpu.clone(),
+            })
+            .collect();
+        converge::run(
+            &self.rungs,
+            converge::Times {
+                end: self.end,
+                at: &self.at,
+            },
+            &backends,
+            converge::Delta {
+                width: self.delta_width,
+                coarse_kernel: self.coarse_kernel,
+                advection: self.advection,
+                bend_perturbation: self.bend_perturbation,
+            },
+            !self.no_precision,
+            &self.out.unwrap_or_else(|| stamped("converge")),
+        )
+        .map(|_| ())
+    }
+}
+
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// Base scene name or file.
+    #[arg(default_value = "quick")]
+    scene: String,
+    /// Intrinsic twists p: e.g. 1..7 or 2,3,5.
+    #[arg(long)]
+    twists: Option<String>,
+    /// Twist-to-bend modulus ratios a3/a: e.g. 1/3,2/3,1,3/2.
+    #[arg(long)]
+    twist_ratio: Option<String>,
+    /// Perturbation amplitudes ε: e.g. 0.1,0.2,0.3,0.4.
+    #[arg(long)]
+    perturbation: Option<String>,
+    /// Any numeric scene key by its path, and its values: e.g.
+    /// `--set rod.0.clamp.0.spin=0.5,1,2,4` or `--set fluid.viscosity=0.005,0.01`
+    /// (at most two axes in all).
+    #[arg(long = "set", value_name = "KEY=LIST")]
+    set: Vec<String>,
+    /// Simulated time of every case (default: the scene's time.end).
+    #[arg(long)]
+    end: Option<f64>,
+    /// Output directory (default: ./runs/sweep-<scene>); a sweep there is continued.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    backend: BackendArgs,
+    /// Use a non-empty directory that holds no earlier sweep.
+    #[arg(long)]
+    force: bool,
+}
+
+impl SweepArgs {
+    /// `--set KEY=LIST` as (KEY, LIST), refused by form before the scene
+    /// is read.
+    fn set_pairs(&self) -> Result<Vec<(String, String)>> {
+        self.set
+            .iter()
+            .map(|s| match s.split_once('=') {
+                Some((k, list)) => Ok((k.trim().to_string(), list.to_string())),
+                None => anyhow::bail!(
+                    "--set {s}: write KEY=LIST, e.g. --set fluid.viscosity=0.005,0.01 or --set rod.0.clamp.0.spin=1..4"
+                ),
+            })
+            .collect()
+    }
+
+    /// The axes in the order the flags name them: the three named ones,
+    /// then each `--set`.
+    fn axes(&self, sets: Vec<(String, String)>) -> Result<Vec<sweep::Axis>> {
+        let named = [
+            (sweep::Param::Twists, self.twists.clone()),
+            (sweep::Param::TwistRatio, self.twist_ratio.clone()),
+            (sweep::Param::Perturbation, self.perturbation.clone()),
+        ];
+        named
+            .into_iter()
+            .filter_map(|(p, t)| t.map(|t| (p, t)))
+            .chain(sets.into_iter().map(|(k, l)| (sweep::Param::Key(k), l)))
+            .map(|(p, t)| sweep::Axis::parse(p, &t))
+            .collect()
+    }
+
+    pub fn exec(self) -> Result<()> {
+        let sets = self.set_pairs()?;
+        let (key, scene) = Scene::load(&self.scene)?;
+        let axes = self.axes(sets)?;
+        let plan = sweep::Plan::new(&key, scene, axes, self.end)?;
+        let dir = self.out.clone().unwrap_or_else(|| sweep::default_dir(&key));
+        catch_ctrlc();
+        println!(
+            "ibrod: sweep of '{key}', {} case(s) to t = {} s, writing to {}",
+            plan.cases().len(),
+            plan.end,
+            dir.display()
+        );
+        let mut last_log = Instant::now();
+        let mut progress = |label: &str, p: &Progress| {
+            if last_log.elapsed().as_secs_f64() >= 15.0 {
+                last_log = Instant::now();
+                eprintln!("{label}: step {}/{}  t = {:.2} s", p.step, p.steps, p.time);
+            }
+        };
+        let backend = self.backend.backend();
+        match sweep::run(&plan, &dir, &backend, self.force, &STOP, &mut progress) {
+            Ok(summary) => {
+                print!("{}", sweep::report(&summary, &dir));
+                let stopped: Vec<&str> = summary
+                    .cases
+                    .iter()
+                    .filter(|c| c.status != "completed")
+                    .map(|c| c.name.as_str())
+                    .collect();
+                if stopped.is_empty() {
+                    Ok(())
+                } else {
+                    anyhow::bail!(
+                        "{} case(s) stopped before the end: {} (see their run.json)",
+                        stopped.len(),
+                        stopped.join(", ")
+                    )
+                }
+            }
+            Err(e) if interrupted(&e).is_some() => {
+                eprintln!(
+                    "ibrod: run the same command again to continue the sweep in {}",
+                    dir.display()
+                );
+                Err(e)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct CheckDtArgs {
+    /// Scene name or file.
+    #[arg(default_value = "quick")]
+    scene: String,
+    /// Steps per trial.
+    #[arg(long, default_value_t = 400)]
+    steps: u64,
+    /// Bisections of the stable/unstable bracket.
+    #[arg(long, default_value_t = 3)]
+    refine: u32,
+    #[command(flatten)]
+    backend: BackendArgs,
+    /// Also write the trials as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+impl CheckDtArgs {
+    pub fn exec(self) -> Result<()> {
+        let (key, scene) = Scene::load(&self.scene)?;
+        let steps = self.steps;
+        println!(
+            "ibrod: trial runs of '{key}' ({}³, {} points), {steps} steps each, from Δt = {} s",
+            scene.domain.cells,
+            scene.rod.iter().map(|r| r.points).sum::<usize>(),
+            scene.time.dt
+        );
+        println!("{}", checkdt::trial_header());
+        let outcome = checkdt::search(
+            &scene,
+            steps,
+            self.refine,
+            &self.backend.backend(),
+            &mut |t| println!("{}", checkdt::trial_row(t)),
+        )?;
+        println!("{}", checkdt::verdict(&outcome, steps));
+        if let Some(path) = &self.json {
+            std::fs::write(path, serde_json::to_string_pretty(&outcome)? + "\n")
+                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+            println!("wrote {}", path.display());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,39 @@
+//! The fast tier: every unit, kernel and short-run check of the product,
+//! in one test binary (one link against wgpu and naga instead of one per
+//! file). `cargo test --test it` runs it alone in the edit loop; the long
+//! physics runs are in `tests/slow/`, and `cargo test --workspace` runs
+//! both with the validation harness's own tests.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod bench;
+mod checkdt;
+mod checkpoints;
+mod cli;
+mod contact;
+mod converge;
+mod disk_full;
+mod drive;
+mod fluid;
+mod fuzz;
+mod golden;
+mod gpu;
+mod gpu_check;
+mod gpu_fft;
+mod gpu_layout;
+mod gpu_mixed_delta;
+mod gpu_vkfft;
+mod open_rod;
+mod plot;
+mod render;
+mod resources;
+mod resume;
+mod rod;
+mod runner;
+mod scene;
+mod scene_shapes;
+mod several_rods;
+mod shaders;
+mod sweep;
+mod vtk;

@@ -1,0 +1,18 @@
+//! The harness that writes VALIDATION.md: every row reruns a scene or a
+//! steady solve with the current ibrod and states the literature value
+//! beside ours. It is a workspace member of its own so the product carries
+//! none of its runs or prose; `report` is what its sections share.
+//!
+//! - `validate`: the whole report (Michell, Figures 3–9, lengths,
+//!   convergence) and `--section` regeneration;
+//! - `crossings`, `table4`, `placement`: why Figures 6/9 and Table 4
+//!   differ from the paper;
+//! - `open_rods`, `driven`: drags, twist relaxation, settling, whirling.
+
+pub mod crossings;
+pub mod driven;
+pub mod open_rods;
+pub mod placement;
+pub mod report;
+pub mod table4;
+pub mod validate;

@@ -1,0 +1,191 @@
+//! The open-rod rows of VALIDATION.md at reduced size: the δ rod's
+//! rotational drag, twist relaxation against the rod's own steady
+//! mobility, the curl arc, and the stillness of helix-rest. Sizes are
+//! chosen to run in seconds in a debug build; the measured values are
+//! written beside each tolerance.
+
+use glam::DVec3;
+use ibrod::fluid::Backend;
+use ibrod::scene::Scene;
+use ibrod_validation::open_rods::{
+    self, DragSetup, fit_arc, fit_rate, hydrodynamic_radius, rotational_drag, rotational_mobility,
+    twist_model,
+};
+
+fn cpu() -> Backend {
+    Backend::cpu()
+}
+
+/// 16³, h = 0.25 cm, c = h, Δs = c/2, rod of 2 cm on a grid line.
+fn small_rod(offset: [f64; 2]) -> DragSetup {
+    DragSetup {
+        cells: 16,
+        h: 0.25,
+        c: 0.25,
+        ds: 0.125,
+        points: 17,
+        offset,
+        viscosity: 1.0,
+        kernel: Default::default(),
+    }
+}
+
+#[test]
+fn rotational_drag_gives_a_hydrodynamic_radius_near_1_8_c() {
+    for offset in [[0.0, 0.0], [0.5, 0.5]] {
+        let s = small_rod(offset);
+        let d = rotational_drag(&s).unwrap();
+        let ratio = hydrodynamic_radius(d.mid, 1.0) / s.c;
+        // Measured r_h/c = 1.809 (on nodes), 1.824 (midway) here; 1.746 and
+        // 1.760 on 32³ with a 4 cm rod (VALIDATION.md).
+        assert!(
+            (1.77..1.86).contains(&ratio),
+            "r_h/c = {ratio} at {offset:?}"
+        );
+        // The ends turn slower: measured ζ_r(end)/ζ_r(mid) = 1.68.
+        assert!(
+            d.max > 1.5 * d.mid && d.min >= 0.999 * d.mid,
+            "ζ_r range {} – {} against mid {}",
+            d.min,
+            d.max,
+            d.mid
+        );
+    }
+}
+
+#[test]
+fn twist_relaxes_at_the_rate_of_the_rods_own_steady_mobility() {
+    // Half the scene's rod in half its box at the same h and c, and ρ
+    // 100× smaller so that fluid inertia (ρ r_h²/μ) is out of the picture:
+    // the model has none.
+    let (_, mut scene) = Scene::load("twist-release").unwrap();
+    scene.domain.length = 4.0;
+    scene.domain.cells = 16;
+    scene.fluid.density = 0.01;
+    scene.rod[0].length = Some(2.0);
+    scene.rod[0].points = 17;
+    scene.time.end = 1.0;
+    let backend = cpu();
+    let decay = open_rods::twist_decay(&scene, &backend, 50).unwrap();
+    let r = &scene.resolved().rod[0];
+    let h = scene.domain.length / 16.0;
+    let setup = DragSetup {
+        cells: 16,
+        h,
+        c: r.delta_width.unwrap(),
+        ds: r.ds(),
+        points: r.points,
+        offset: [0.0, 0.0],
+        viscosity: scene.fluid.viscosity,
+        kernel: Default::default(),
+    };
+    let m = rotational_mobility(&setup).unwrap();
+    let times: Vec<f64> = decay.samples.iter().skip(1).map(|s| s.0).collect();
+    let model = twist_model(&m, r.twist_modulus, r.ds(), r.twists.unwrap(), &times);
+    let model_rate = fit_rate(&model, decay.t_from, decay.t_to);
+    let ratio = decay.rate / model_rate;
+    // Measured run/model = 0.987 (rates 0.3900 and 0.3953 s⁻¹ over
+    // t ∈ [0.5, 1] s); 0.999 for the full scene on 32³ to 4 s.
+    assert!((ratio - 1.0).abs() < 0.03, "run/model = {ratio}");
+}
+
+#[test]
+fn curl_closes_to_its_intrinsic_radius() {
+    // Half the scene's rod in half its box at the same h: the bending
+    // time scales as L⁴, so it settles 16× sooner.
+    let (_, mut scene) = Scene::load("curl").unwrap();
+    scene.domain.length = 4.0;
+    scene.domain.cells = 16;
+    let r = &mut scene.rod[0];
+    r.length = Some(2.0);
+    r.points = 17;
+    r.intrinsic_curvature = Some([0.0, 2.0]);
+    // 4× stiffer: 4× sooner again.
+    r.bend_modulus = 4.0;
+    let backend = cpu();
+    let times = [2.0, 4.0, 8.0];
+    scene.time.end = 8.0;
+    let (fits, length) = open_rods::curl_fits(&scene, &backend, &times).unwrap();
+    // Measured R = 0.6420, 0.5464, 0.5101 cm at t = 2, 4, 8 s: closing
+    // monotonically onto 0.5 cm, and exactly planar (0 off the plane).
+    let r: Vec<f64> = fits.iter().map(|(_, f)| f.radius).collect();
+    assert!(r.windows(2).all(|w| w[1] < w[0]), "R(t) = {r:?}");
+    let f = fits.last().unwrap().1;
+    assert!((f.radius - 0.5).abs() < 0.02, "R = {} at t = 8 s", f.radius);
+    assert!(f.off_plane < 1e-9 * length, "off plane {}", f.off_plane);
+}
+
+#[test]
+fn helix_rest_stays_put_to_round_off() {
+    let (_, mut scene) = Scene::load("helix-rest").unwrap();
+    scene.domain.cells = 16;
+    scene.time.end = 100.0 * scene.time.dt;
+    let backend = cpu();
+    let (worst, last) = open_rods::largest_displacement(&scene, &backend, 10).unwrap();
+    // Measured 0 cm over 100 steps on 16³ (5.5e-13 cm over 1000 on 32³).
+    assert!(
+        worst < 1e-10 && last <= worst,
+        "largest displacement {worst} cm"
+    );
+}
+
+#[test]
+fn arc_fit_sees_a_straight_rod_as_a_huge_circle() {
+    let x: Vec<DVec3> = (0..10)
+        .map(|k| DVec3::new(k as f64, 1e-9 * (k * k) as f64, 0.0))
+        .collect();
+    assert!(fit_arc(&x).radius > 1e6);
+}
+
+use crate::{common, validation};
+
+#[test]
+fn validate_section_rewrites_only_its_markers() {
+    let tmp = tempfile::tempdir().unwrap();
+    let report = tmp.path().join("VALIDATION.md");
+    let before = "# Report\n\nkept ✔ byte for byte\n";
+    let after = "\n## Later\n\ntail without a final newline";
+    std::fs::write(
+        &report,
+        format!("{before}<!-- validate:open-rods -->\nstale\n<!-- /validate:open-rods -->{after}"),
+    )
+    .unwrap();
+    let run = || {
+        validation()
+            .args([
+                "--smoke",
+                "--backend",
+                "cpu",
+                "--section",
+                "open-rods",
+                "--report",
+            ])
+            .arg(&report)
+            .env("XDG_RUNTIME_DIR", "/tmp")
+            .output()
+            .unwrap()
+    };
+    common::succeeded(&run());
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(md.starts_with(before) && md.ends_with(after), "{md}");
+    assert!(!md.contains("stale") && md.contains("## Open rods") && md.contains("helix-rest"));
+    assert_eq!(md.matches("<!-- validate:open-rods -->").count(), 1);
+    // A report without the markers gets the section appended.
+    std::fs::write(&report, before).unwrap();
+    common::succeeded(&run());
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(md.starts_with(before) && md.trim_end().ends_with("<!-- /validate:open-rods -->"));
+    // An unknown section is refused by name, and the report is untouched.
+    let o = validation()
+        .args(["--section", "nope", "--report"])
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("\"nope\"") && err.contains("open-rods"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), md);
+}
