@@ -12,8 +12,12 @@
 //! - `device`: the GPU adapter and device, shared by the GPU backend and
 //!   the renderer.
 //! - `scene`: scene files and their validation.
-//! - `run`: the simulation, the runner, its checks and schedule.
-//! - `output`: the run directory, its writers and file formats.
+//! - `run`: the simulation, the runner, its checks and schedule, its
+//!   diagnostic row and checkpoint state.
+//! - `output`: the run directory, its writers and file formats (depends
+//!   on `run`, never the reverse).
+//! - `session`: opening, resuming or detaching a run: the one place that
+//!   joins a backend, a simulation, its writers and checks.
 //! - `render`: the headless renderer.
 //! - `studies`: commands built on runs (bench, converge, check-dt, sweep,
 //!   movie).
@@ -29,6 +33,7 @@ pub mod render;
 pub mod rod;
 pub mod run;
 pub mod scene;
+pub mod session;
 pub mod studies;
 
 pub use fluid::{FluidBackend, RodCoupling, RodVelocity};

@@ -22,6 +22,7 @@ mod parse;
 mod rod_file;
 mod text;
 
+pub use rod_file::ROD_HEADER;
 pub use text::num;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -610,6 +611,28 @@ impl Scene {
 
     pub fn grid(&self) -> Grid {
         Grid::new(self.domain.cells, self.domain.length)
+    }
+
+    /// What the fluid backend is told of this scene.
+    pub fn fluid_params(&self) -> crate::fluid::FluidParams {
+        crate::fluid::FluidParams {
+            grid: self.grid(),
+            density: self.fluid.density,
+            viscosity: self.fluid.viscosity,
+            dt: self.time.dt,
+            advection: self.fluid.advection,
+        }
+    }
+
+    /// The fluid backend this validated scene runs on, refused before
+    /// anything is allocated where the backend's precision cannot hold it.
+    pub fn open_fluid(
+        &self,
+        backend: &crate::fluid::Backend,
+    ) -> anyhow::Result<Box<dyn crate::fluid::FluidBackend>> {
+        crate::fluid::create(backend, self.fluid_params(), &|p| {
+            self.validate_for_precision(p)
+        })
     }
 
     /// Number of time steps to reach `time.end` (the last step may overshoot

@@ -3,8 +3,9 @@
 use super::{BackendArgs, GpuArgs, STOP, catch_ctrlc, stamped};
 use crate::fluid::BackendKind;
 use crate::output::slug;
-use crate::run::{Ending, Progress, Session};
+use crate::run::{Ending, Progress};
 use crate::scene::{Scene, check_step_count, num, steps_for};
+use crate::session::Session;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;

@@ -70,8 +70,8 @@ pub trait FluidBackend {
         None
     }
 
-    /// The GPU FFT in use, if any ("stockham", "vkfft").
-    fn fft(&self) -> Option<&'static str> {
+    /// The GPU FFT in use, if any.
+    fn fft(&self) -> Option<crate::fluid::gpu::fluid::FftKind> {
         None
     }
 

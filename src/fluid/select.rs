@@ -73,29 +73,24 @@ impl Backend {
     }
 }
 
-/// Build the backend a validated scene runs on. `auto` takes a hardware GPU
-/// when there is one and the CPU otherwise; `gpu` also accepts a software
-/// adapter (lavapipe), which is how the tests run the GPU code without one.
+/// Build the backend for `params`. `auto` takes a hardware GPU when there
+/// is one and the CPU otherwise; `gpu` also accepts a software adapter
+/// (lavapipe), which is how the tests run the GPU code without one.
+/// `admit` refuses a scene the chosen precision cannot hold, before
+/// anything is allocated (`Scene::open_fluid` passes its own check).
 pub fn create(
     backend: &Backend,
-    scene: &crate::scene::Scene,
+    params: crate::fluid::FluidParams,
+    admit: &dyn Fn(Precision) -> anyhow::Result<()>,
 ) -> anyhow::Result<Box<dyn FluidBackend>> {
     let gpu = &backend.gpu;
-    let params = crate::fluid::FluidParams {
-        grid: scene.grid(),
-        density: scene.fluid.density,
-        viscosity: scene.fluid.viscosity,
-        dt: scene.time.dt,
-        advection: scene.fluid.advection,
-    };
     let name = crate::device::requested_name(gpu.adapter.as_deref());
-    // Refuse a scene the backend's precision cannot hold before allocating.
     let open_cpu = || -> anyhow::Result<Box<dyn FluidBackend>> {
-        scene.validate_for_precision(Precision::F64)?;
+        admit(Precision::F64)?;
         Ok(Box::new(crate::fluid::CpuFluid::try_new(params)?))
     };
     let open_gpu = || -> anyhow::Result<Box<dyn FluidBackend>> {
-        scene.validate_for_precision(Precision::F32)?;
+        admit(Precision::F32)?;
         let ctx = crate::device::GpuContext::open(name.as_deref())?;
         Ok(Box::new(crate::fluid::gpu::fluid::GpuFluid::with_tuning(
             ctx, params, gpu.fft, gpu.tuning,

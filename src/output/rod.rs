@@ -12,7 +12,8 @@ use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-pub const ROD_HEADER: &str = "x,y,z,d1x,d1y,d1z,d2x,d2y,d2z,d3x,d3y,d3z";
+/// Snapshots are written in the rod-file format, so one can start a run.
+pub use crate::scene::ROD_HEADER;
 
 /// Rod snapshot: one row per point, full f64 precision (Rust's shortest
 /// round-trip formatting, so parsing the file gives back the same bits).

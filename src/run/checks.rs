@@ -4,8 +4,8 @@
 //! warning, or stops the run with the reason, writing the failing state).
 
 use super::info::{Crossing, Passage};
+use super::row::Diagnostics;
 use super::simulation::{SimRod, Simulation, StepReport};
-use crate::output::Diagnostics;
 use crate::rod::contact::{self, Strand};
 use crate::rod::topology;
 use glam::DVec3;

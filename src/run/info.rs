@@ -101,7 +101,7 @@ pub struct RunInfo {
     pub adapter: Option<String>,
     /// The GPU FFT the run used; a resume with `--fft auto` keeps it.
     #[serde(default)]
-    pub fft: Option<String>,
+    pub fft: Option<crate::fluid::gpu::fluid::FftKind>,
     pub started: String,
     pub finished: Option<String>,
     pub status: RunStatus,
@@ -151,7 +151,7 @@ impl RunInfo {
             backend: backend.describe(),
             precision: Some(backend.precision()),
             adapter: backend.adapter(),
-            fft: backend.fft().map(str::to_string),
+            fft: backend.fft(),
             started: now(),
             finished: None,
             status: RunStatus::Running,

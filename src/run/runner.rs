@@ -4,9 +4,9 @@
 
 use super::checks::{Blowup, Check, Look, Verdict};
 use super::info::{RunInfo, RunStatus, now};
+use super::row::Diagnostics;
 use super::schedule::{Moment, Schedule, StopKind};
 use super::simulation::{Simulation, StepReport};
-use crate::output::Diagnostics;
 use anyhow::{Context, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;

@@ -2,9 +2,9 @@
 //! its time step (51)-(62). No I/O and no stop policy: what to check and
 //! what to write after a step is the runner's business.
 
+use super::row::{ClampRow, Diagnostics, RodRow};
+use super::state::{Checkpoint, Header};
 use crate::fluid::{FluidBackend, RodCoupling, RodVelocity};
-use crate::output::checkpoint::{Checkpoint, Header};
-use crate::output::diagnostics::{ClampRow, Diagnostics, RodRow};
 use crate::rod::drive::{ClampLoad, Drive};
 use crate::rod::{Loads, Rod, topology};
 use crate::scene::{RodSetup, Scene};
@@ -214,7 +214,7 @@ impl Simulation {
             header: Header {
                 step: self.step,
                 scene_key: self.scene_key.clone(),
-                scene_hash: crate::output::checkpoint::scene_hash(&self.scene),
+                scene_hash: super::state::scene_hash(&self.scene),
                 scene: self.scene.clone(),
                 precision: self.backend.precision(),
                 cells: self.scene.domain.cells,

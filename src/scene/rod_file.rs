@@ -7,6 +7,10 @@ use super::text::echo;
 use glam::{DMat3, DVec3};
 use std::path::Path;
 
+/// The columns of a rod file with triads, which are the columns of a rod
+/// snapshot (`output::rod` writes them), so any snapshot can start a run.
+pub const ROD_HEADER: &str = "x,y,z,d1x,d1y,d1z,d2x,d2y,d2z,d3x,d3y,d3z";
+
 /// Largest rod file read (a million points at full precision is ~250 MB;
 /// the points bound of a rod is 10⁶).
 const MAX_FILE_BYTES: u64 = 512 << 20;
@@ -38,9 +42,7 @@ pub(super) fn read(path: &Path, closed: bool) -> Result<RodData, String> {
         ));
     };
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let full = crate::output::rod::ROD_HEADER
-        .split(',')
-        .collect::<Vec<_>>();
+    let full = ROD_HEADER.split(',').collect::<Vec<_>>();
     let cols = match names.as_slice() {
         n if n == &full[..3] => 3,
         n if n == full.as_slice() => 12,
@@ -48,7 +50,7 @@ pub(super) fn read(path: &Path, closed: bool) -> Result<RodData, String> {
             return Err(format!(
                 "{shown} line 1: header '{}' must be 'x,y,z' or '{}'",
                 echo(header, 120),
-                crate::output::rod::ROD_HEADER
+                ROD_HEADER
             ));
         }
     };

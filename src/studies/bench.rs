@@ -6,8 +6,9 @@
 //! (docs/numerics.md §14).
 
 use crate::fluid::{Backend, BackendKind, create};
-use crate::run::{Run, Schedule, Session, Writer};
+use crate::run::{Run, Schedule, Writer};
 use crate::scene::{BUILTIN, Scene};
+use crate::session::Session;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::cell::RefCell;
@@ -208,7 +209,7 @@ pub fn measure(
         let scene = scene_for_rings(n, np, k)?;
         // A size that does not fit the adapter (or that the FFT does not
         // support) is reported and the other sizes are still measured.
-        let mut fluid = match create(backend, &scene) {
+        let mut fluid = match scene.open_fluid(backend) {
             Ok(b) => b,
             Err(e) if cells.len() > 1 => {
                 log::error!("bench: {n}³ not measured: {e:#}");

@@ -6,8 +6,9 @@
 
 use crate::fluid::Backend;
 use crate::run::checks::Look;
-use crate::run::{Blowup, Check, Ending, Schedule, Session, Verdict};
+use crate::run::{Blowup, Check, Ending, Schedule, Verdict};
 use crate::scene::Scene;
+use crate::session::Session;
 use anyhow::{Result, ensure};
 use serde::Serialize;
 use std::cell::RefCell;

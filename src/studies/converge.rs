@@ -8,8 +8,9 @@
 use crate::fluid::VectorField;
 use crate::fluid::delta::KernelShape;
 use crate::fluid::{Advection, Backend, BackendKind, Precision};
-use crate::run::{Schedule, Session};
+use crate::run::Schedule;
 use crate::scene::{Scene, steps_for};
+use crate::session::Session;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

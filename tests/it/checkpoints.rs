@@ -4,8 +4,8 @@
 
 use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::output::checkpoint::{self, Checkpoint};
-use ibrod::run::Session;
 use ibrod::scene::Scene;
+use ibrod::session::Session;
 use std::path::Path;
 
 use crate::common;

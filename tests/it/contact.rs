@@ -16,9 +16,10 @@
 
 use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::rod::contact::{Strand, min_segment_distance};
+use ibrod::run::Schedule;
 use ibrod::run::checks::SegmentPassage;
-use ibrod::run::{Schedule, Session};
 use ibrod::scene::Scene;
+use ibrod::session::Session;
 
 /// 32³ in an 8 cm box (h = c = 0.25 cm), μ = 1; rods 4 cm long, 1 cm apart.
 fn scene(points: usize, dt: f64) -> Scene {

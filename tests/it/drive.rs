@@ -5,8 +5,9 @@
 
 use glam::DVec3;
 use ibrod::fluid::{BackendKind, GpuOptions};
-use ibrod::run::{Schedule, Session};
+use ibrod::run::Schedule;
 use ibrod::scene::Scene;
+use ibrod::session::Session;
 
 use crate::common;
 
@@ -300,7 +301,7 @@ fn a_driven_run_resumes_bit_for_bit() {
     let mut a = session(&sc);
     a.run_quietly(30).into_result().unwrap();
     let ck = a.sim.checkpoint().unwrap();
-    let fluid = ibrod::fluid::create(&ibrod::fluid::Backend::cpu(), &sc).unwrap();
+    let fluid = sc.open_fluid(&ibrod::fluid::Backend::cpu()).unwrap();
     let mut b = ibrod::run::Simulation::from_checkpoint(ck, fluid).unwrap();
     for _ in 0..20 {
         a.sim.step().unwrap();

@@ -427,7 +427,7 @@ fn run_quick(kind: ibrod::fluid::BackendKind, steps: u64) -> ibrod::rod::Rod {
     };
     let rows = ibrod::run::Schedule::NEVER;
     let mut session =
-        ibrod::run::Session::detached(&scene, &ibrod::fluid::Backend { kind, gpu: opts }, rows)
+        ibrod::session::Session::detached(&scene, &ibrod::fluid::Backend { kind, gpu: opts }, rows)
             .unwrap();
     session.run_quietly(steps).into_result().unwrap();
     session.sim.rods.swap_remove(0).rod

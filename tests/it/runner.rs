@@ -6,10 +6,9 @@ use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::output::Diagnostics;
 use ibrod::output::diagnostics::{DiagnosticsCsv, RodRow};
 use ibrod::run::checks::{self, Check, Look, Verdict};
-use ibrod::run::{
-    Ending, Moment, Run, RunStatus, Schedule, Session, Simulation, StepReport, Writer,
-};
+use ibrod::run::{Ending, Moment, Run, RunStatus, Schedule, Simulation, StepReport, Writer};
 use ibrod::scene::Scene;
+use ibrod::session::Session;
 use std::cell::RefCell;
 use std::path::Path;
 use std::rc::Rc;
@@ -28,7 +27,7 @@ fn scene(extra_output: &str) -> Scene {
 
 fn sim() -> Simulation {
     let s = scene("");
-    let backend = ibrod::fluid::create(&ibrod::fluid::Backend::cpu(), &s).unwrap();
+    let backend = s.open_fluid(&ibrod::fluid::Backend::cpu()).unwrap();
     Simulation::new(&s, backend)
 }
 

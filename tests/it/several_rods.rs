@@ -7,8 +7,9 @@
 use glam::DVec3;
 use ibrod::fluid::gpu::fluid::FftKind;
 use ibrod::fluid::{BackendKind, GpuOptions};
-use ibrod::run::{Schedule, Session};
+use ibrod::run::Schedule;
 use ibrod::scene::Scene;
+use ibrod::session::Session;
 
 use crate::common;
 use crate::common::{ibrod, skip_without_gpu, succeeded};
@@ -178,7 +179,7 @@ fn checkpoints_round_trip_every_rod() {
     scene.validate().unwrap();
     let s = run(&scene, BackendKind::Cpu, 5);
     let ck = s.sim.checkpoint().unwrap();
-    let fluid = ibrod::fluid::create(&ibrod::fluid::Backend::cpu(), &scene).unwrap();
+    let fluid = scene.open_fluid(&ibrod::fluid::Backend::cpu()).unwrap();
     let mut resumed = ibrod::run::Simulation::from_checkpoint(ck, fluid).unwrap();
     for (a, b) in s.sim.rods.iter().zip(&resumed.rods) {
         assert_eq!(a.name, b.name);

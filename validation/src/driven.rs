@@ -17,8 +17,9 @@ use crate::report::{Section, builtin};
 use anyhow::{Result, bail};
 use glam::DVec3;
 use ibrod::fluid::Backend;
-use ibrod::run::{Schedule, Session};
+use ibrod::run::Schedule;
 use ibrod::scene::Scene;
+use ibrod::session::Session;
 use std::fmt::Write as _;
 use std::time::Instant;
 

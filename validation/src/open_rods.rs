@@ -13,8 +13,9 @@ use anyhow::{Context, Result, bail};
 use glam::DVec3;
 use ibrod::fluid::{Backend, CpuFluid, FluidBackend, FluidParams, Grid, RodCoupling, RodVelocity};
 use ibrod::rod::topology;
-use ibrod::run::{Schedule, Session};
+use ibrod::run::Schedule;
 use ibrod::scene::Scene;
+use ibrod::session::Session;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 

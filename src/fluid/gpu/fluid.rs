@@ -689,8 +689,12 @@ impl FluidBackend for GpuFluid {
         Some(self.ctx.summary.line())
     }
 
-    fn fft(&self) -> Option<&'static str> {
-        Some(self.fft.get().name())
+    fn fft(&self) -> Option<FftKind> {
+        Some(match self.fft {
+            Fft::Stockham(_) => FftKind::Stockham,
+            // The one other implementation the step is built with.
+            Fft::Other(_) => FftKind::Vkfft,
+        })
     }
 
     fn phase_times(&self) -> Vec<(String, f64)> {

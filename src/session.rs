@@ -2,14 +2,14 @@
 //! into a backend, a simulation, its writers and checks. Every command
 //! (run, resume, sweep, validate, converge, check-dt, bench) starts here.
 
-use super::checks::{self, Check};
-use super::info::RunInfo;
-use super::runner::{Begin, Outcome, Progress, Runner, Writer};
-use super::schedule::Schedule;
-use super::simulation::Simulation;
 use crate::fluid::gpu::fluid::FftKind;
 use crate::fluid::{Backend, BackendKind, FluidBackend, GpuOptions};
 use crate::output::{RunDir, checkpoint, diagnostics, run_json, writers};
+use crate::run::checks::{self, Check};
+use crate::run::info::RunInfo;
+use crate::run::runner::{Begin, Outcome, Progress, Runner, Writer};
+use crate::run::schedule::Schedule;
+use crate::run::simulation::Simulation;
 use crate::scene::Scene;
 use anyhow::Result;
 use std::path::Path;
@@ -39,7 +39,7 @@ impl Session {
         out: &Path,
         force: bool,
     ) -> Result<Session> {
-        let fluid = crate::fluid::create(backend, scene)?;
+        let fluid = scene.open_fluid(backend)?;
         let dir = RunDir::create(out, force)?;
         let mut sim = Simulation::new(scene, fluid);
         sim.scene_key = key.into();
@@ -80,11 +80,11 @@ impl Session {
         // rounds differently and the continuation would not be bitwise the same.
         let mut gpu = gpu.clone();
         if gpu.fft == FftKind::Auto
-            && let Some(fft) = fft_named(info.fft.as_deref())
+            && let Some(fft) = info.fft
         {
             gpu.fft = fft;
         }
-        let fluid = crate::fluid::create(&Backend { kind, gpu }, &ck.header.scene)?;
+        let fluid = ck.header.scene.open_fluid(&Backend { kind, gpu })?;
         let precision = fluid.precision();
         if precision != ck.header.precision {
             notes.push(format!(
@@ -126,7 +126,7 @@ impl Session {
     /// stops (non-finite state, CFL) and no diagnostic rows unless `rows`
     /// asks for them.
     pub fn detached(scene: &Scene, backend: &Backend, rows: Schedule) -> Result<Session> {
-        let fluid = crate::fluid::create(backend, scene)?;
+        let fluid = scene.open_fluid(backend)?;
         Ok(Session::detached_on(scene, backend.kind, fluid, rows))
     }
 
@@ -218,14 +218,5 @@ fn warn_all(info: &mut RunInfo, warnings: Vec<String>) {
     for w in warnings {
         log::warn!("{w}");
         info.warnings.push(w);
-    }
-}
-
-/// The FFT run.json names.
-fn fft_named(name: Option<&str>) -> Option<FftKind> {
-    match name? {
-        "stockham" => Some(FftKind::Stockham),
-        "vkfft" => Some(FftKind::Vkfft),
-        _ => None,
     }
 }
