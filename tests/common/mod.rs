@@ -208,6 +208,38 @@ pub fn skip_without_gpu() -> bool {
     true
 }
 
+/// Call first, instead of [`skip_without_gpu`], in a GPU test that takes
+/// seconds on Vulkan lavapipe: on a machine whose best adapter is OpenGL
+/// (llvmpipe, what a machine without a Vulkan driver has) the same kernels
+/// run about ten times slower, so there it is skipped, loudly, and the GL
+/// path is shown by the renderer's tests, the kernels against the CPU
+/// oracle and the short command-line runs. `IBROD_LONG_GL=1` runs it there
+/// anyway.
+pub fn skip_long_gpu_test() -> bool {
+    if skip_without_gpu() {
+        return true;
+    }
+    let adapters = ibrod::device::list_adapters();
+    let Some(best) = adapters.first() else {
+        return false;
+    };
+    if !best.backend.eq_ignore_ascii_case("gl")
+        || std::env::var("IBROD_LONG_GL").is_ok_and(|v| v.trim() == "1")
+    {
+        return false;
+    }
+    let current = std::thread::current();
+    let test = current.name().unwrap_or("a long GPU test");
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: a long GPU test, and the only adapter is OpenGL ({}), about ten times slower \
+         than Vulkan lavapipe; the GL path is checked by the renderer, the kernels against the CPU \
+         oracle and the short runs. Install mesa-vulkan-drivers, or set IBROD_LONG_GL=1 to run it here",
+        best.name
+    );
+    true
+}
+
 /// A small scene for tests of the run machinery: a p = `twists` ring of
 /// 32 points (a = a3 = 0.3) on an `cells`³ grid, Δt = 0.01 s, with
 /// `output` as the body of its `[output]` table.

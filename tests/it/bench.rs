@@ -43,7 +43,7 @@ fn phase_bytes_sum_to_bytes_per_step() {
 
 #[test]
 fn copy_bandwidth_is_positive_and_finite() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     let ctx = GpuContext::open(None).expect("adapter");
@@ -77,7 +77,7 @@ fn bench_json(args: &[&str]) -> (serde_json::Value, String) {
 
 #[test]
 fn gpu_bench_reports_phase_bytes_bandwidth_and_floor_ratio() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     let (b, md) = bench_json(&[

@@ -78,7 +78,7 @@ fn columns(path: &Path) -> Vec<Vec<f64>> {
 
 #[test]
 fn quick_on_the_gpu_is_within_1e5_of_what_it_was() {
-    if common::skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();

@@ -435,7 +435,7 @@ fn run_quick(kind: ibrod::fluid::BackendKind, steps: u64) -> ibrod::rod::Rod {
 
 #[test]
 fn quick_scene_200_steps_gpu_matches_cpu_and_reruns_bitwise() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     use ibrod::fluid::BackendKind;

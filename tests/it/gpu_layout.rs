@@ -121,7 +121,7 @@ fn limit_for(parts: u32) -> u64 {
 
 #[test]
 fn split_fields_step_bit_for_bit_like_whole_ones() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     for hold_mean in [false, true] {
@@ -175,7 +175,7 @@ fn split_fields_step_bit_for_bit_like_whole_ones() {
 
 #[test]
 fn fused_passes_step_bit_for_bit_like_separate_ones() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     let with = |fold_rhs, fuse_z_solve| Tuning {

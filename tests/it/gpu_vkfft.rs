@@ -411,7 +411,7 @@ fn timing_32_from_timestamps() {
 /// grids also run; the simulator does not require powers of two.
 #[test]
 fn non_power_of_two_sizes() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     for n in [12, 17] {

@@ -199,7 +199,7 @@ fn checkpoints_round_trip_every_rod() {
 /// width 2h and a ring of width h, several steps.
 #[test]
 fn gpu_matches_cpu_on_a_helix_and_a_ring() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     let mut scene = builtin("helix-rest");
@@ -237,7 +237,7 @@ fn gpu_matches_cpu_on_a_helix_and_a_ring() {
 /// and of an open rod (drawn open).
 #[test]
 fn render_redraws_runs_of_several_and_of_open_rods() {
-    if skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

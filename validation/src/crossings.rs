@@ -1,4 +1,4 @@
-//! `ibrod validate --section crossings`: why ibrod's Figure 6 crosses itself
+//! `ibrod-validation --section crossings`: why ibrod's Figure 6 crosses itself
 //! where the paper's does not, and why its Figure 9 does not cross where the
 //! paper's does. Each hypothesis is one run that changes one discretisation
 //! choice of the paper's scene (time step, point spacing, where the ring sits
@@ -322,7 +322,7 @@ pub fn run(b: &Budget, work: &Path, backend: &Backend) -> Result<Section> {
     let _ = writeln!(md, "## Self-crossing: Figures 6 and 9\n");
     let _ = writeln!(
         md,
-        "`ibrod validate --section crossings`. The paper: \"self-crossing of the ring in the discrete case is \
+        "`cargo run --release -p ibrod-validation -- --section crossings`. The paper: \"self-crossing of the ring in the discrete case is \
          possible, for two reasons: the continuous ring has been replaced by a discrete array of points, and the \
          motion occurs in discrete time steps\" (section 5). Each run below changes one of the paper's \
          discretisation choices. Crossings are seen two ways: Lk = Tw + Wr jumps by ±2 per crossing between \

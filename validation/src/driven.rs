@@ -427,7 +427,7 @@ pub fn run(b: &Budget, backend: &Backend) -> Result<Section> {
     let _ = writeln!(md, "## Driven rods\n");
     let _ = writeln!(
         md,
-        "Regenerate this section alone with `cargo run --release -- validate --section driven-rods` (the rest \
+        "Regenerate this section alone with `cargo run --release -p ibrod-validation -- --section driven-rods` (the rest \
          of the file is left as it is). Scenes `sediment-broadside`, `sediment-endon`, `sediment-flexible` and \
          `whirl` (33 points, L = 4 cm, c = h = 0.25 cm at 32³ in an 8 cm box, μ = {mu} P, ρ = 1); backend {kind:?}. \
          In a driven scene the box's mean velocity (Fourier mode 0) is held at zero: the rod settles through a \

@@ -581,7 +581,7 @@ pub fn run(b: &Budget, backend: &Backend) -> Result<Section> {
     let _ = writeln!(md, "## Open rods\n");
     let _ = writeln!(
         md,
-        "Regenerate this section alone with `cargo run --release -- validate --section open-rods` (the rest of \
+        "Regenerate this section alone with `cargo run --release -p ibrod-validation -- --section open-rods` (the rest of \
          the file is left as it is). Drags are steady Stokes solves on the f64 CPU backend: one step from rest \
          with Δt = {STOKES_DT:e} s, so ρ/Δt ≪ μk² at every mode. μ = {mu} P, h = {h} cm, rod along x with \
          Δs = c/2 and length half the box.\n"

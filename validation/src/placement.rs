@@ -1,4 +1,4 @@
-//! Why Table 4's coarse rung lags, for `validate --section table4`: a δ two
+//! Why Table 4's coarse rung lags, for `--section table4`: a δ two
 //! nodes wide (c = h/2, whatever its φ) is not translation invariant, so
 //! the rod's drag and the ring's instability depend on where the ring sits
 //! on the lattice; and the paper's perturbation (21)-(22), a k = 1 twist

@@ -1,4 +1,4 @@
-//! `ibrod validate --section table4`: the paper's convergence ladder at its
+//! `ibrod-validation --section table4`: the paper's convergence ladder at its
 //! own comparison time (32³/64³/128³ to t = 40 s), once with the 4-point φ
 //! scaled to c = h/2 on the 32³ rung (where (37)-(38) fail), once with the
 //! hat there (which keeps them) and once with central advection, beside

@@ -1,4 +1,4 @@
-//! `ibrod validate`: run the paper's quantitative checks with the current
+//! The whole report (`ibrod-validation`): run the paper's quantitative checks with the current
 //! code and write VALIDATION.md with the measured numbers and pictures:
 //! Michell's stability boundary (Figure 7), the Figure 3 relaxation, the
 //! Figure 4/5/6 final shapes, the Figure 8 ε intervals, the Figure 9
@@ -287,7 +287,7 @@ pub fn run(paths: &Paths, budget: &Budget, backend: &Backend, stop: &AtomicBool)
     };
     let mut md = String::new();
     let command = format!(
-        "cargo run --release -- validate{}{}",
+        "cargo run --release -p ibrod-validation --{}{}",
         if budget.cells.is_some() {
             " --smoke"
         } else {
@@ -935,7 +935,7 @@ fn convergence(cx: &mut Ctx, md: &mut String) -> Result<()> {
     Ok(())
 }
 
-/// The sections `ibrod validate --section` regenerates on their own.
+/// The sections `--section` regenerates on their own.
 pub const SECTIONS: [&str; 4] = ["crossings", "table4", "open-rods", "driven-rods"];
 
 /// A section that `--section` can regenerate, between its markers.

@@ -14,7 +14,7 @@ fn json(path: &Path) -> serde_json::Value {
 
 #[test]
 fn gpu_check_small_writes_every_output_and_they_parse() {
-    if common::skip_without_gpu() {
+    if crate::common::skip_long_gpu_test() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
