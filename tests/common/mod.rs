@@ -272,3 +272,22 @@ stretch_modulus = 54.0
     );
     ibrod::scene::Scene::from_toml(&text, "small-ring").expect("a valid test scene")
 }
+
+/// max over points of the largest component of |a − b|.
+pub fn max_vec_diff(a: &[DVec3], b: &[DVec3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0, |m, (x, y)| m.max((*x - *y).abs().max_element()))
+}
+
+/// A small ring scene with real loads, for whole-step comparisons.
+pub fn ring_scene(n: usize) -> ibrod::scene::Scene {
+    let text = ibrod::scene::BUILTIN
+        .iter()
+        .find(|(k, _)| *k == "quick")
+        .unwrap()
+        .1;
+    let mut s = ibrod::scene::Scene::from_toml(text, "quick").unwrap();
+    s.domain.cells = n;
+    s
+}

@@ -11,7 +11,7 @@ use ibrod::fluid::{Advection, CpuFluid, FluidParams, Grid, VectorField};
 use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 
 use crate::common;
-use crate::common::{Rng, max_abs, skip_without_gpu};
+use crate::common::{max_vec_diff, ring_scene, Rng, max_abs, skip_without_gpu};
 
 fn context() -> GpuContext {
     GpuContext::open(None).unwrap_or_else(|e| {
@@ -75,11 +75,6 @@ fn max_diff(a: &VectorField, b: &VectorField) -> f64 {
         .fold(0.0, |m, (x, y)| m.max((x - y).abs()))
 }
 
-fn max_vec_diff(a: &[DVec3], b: &[DVec3]) -> f64 {
-    a.iter()
-        .zip(b)
-        .fold(0.0, |m, (x, y)| m.max((*x - *y).abs().max_element()))
-}
 
 fn max_vec(a: &[DVec3]) -> f64 {
     a.iter().fold(0.0, |m, x| m.max(x.abs().max_element()))
@@ -349,17 +344,6 @@ fn solve_matches_the_per_mode_formula() {
     assert!(worst < 2e-6, "solve: {worst:.2e}");
 }
 
-/// A small ring scene with real loads, for whole-step comparisons.
-fn ring_scene(n: usize) -> ibrod::scene::Scene {
-    let text = ibrod::scene::BUILTIN
-        .iter()
-        .find(|(k, _)| *k == "quick")
-        .unwrap()
-        .1;
-    let mut s = ibrod::scene::Scene::from_toml(text, "quick").unwrap();
-    s.domain.cells = n;
-    s
-}
 
 #[test]
 fn one_step_matches_cpu() {
@@ -418,50 +402,7 @@ fn one_step_matches_cpu_with(fft: FftKind) {
     );
 }
 
-fn run_quick(kind: ibrod::fluid::BackendKind, steps: u64) -> ibrod::rod::Rod {
-    let scene = ring_scene(32);
-    let opts = ibrod::fluid::GpuOptions {
-        adapter: None,
-        fft: FftKind::Stockham,
-        ..Default::default()
-    };
-    let rows = ibrod::run::Schedule::NEVER;
-    let mut session =
-        ibrod::session::Session::detached(&scene, &ibrod::fluid::Backend { kind, gpu: opts }, rows)
-            .unwrap();
-    session.run_quietly(steps).into_result().unwrap();
-    session.sim.rods.swap_remove(0).rod
-}
 
-#[test]
-fn quick_scene_200_steps_gpu_matches_cpu_and_reruns_bitwise() {
-    if crate::common::skip_long_gpu_test() {
-        return;
-    }
-    use ibrod::fluid::BackendKind;
-    let cpu = run_quick(BackendKind::Cpu, 200);
-    let g1 = run_quick(BackendKind::Gpu, 200);
-    let g2 = run_quick(BackendKind::Gpu, 200);
-    assert!(g1 == g2, "two GPU runs of the same scene differ");
-    let ex = max_vec_diff(&cpu.x, &g1.x);
-    let ed = cpu.triad.iter().zip(&g1.triad).fold(0.0f64, |m, (a, b)| {
-        m.max(
-            (*a - *b)
-                .abs()
-                .to_cols_array()
-                .iter()
-                .fold(0.0, |m, v| m.max(*v)),
-        )
-    });
-    let moved = max_vec_diff(&cpu.x, &run_quick(BackendKind::Cpu, 0).x);
-    println!("quick, 200 steps: |ΔX| {ex:.2e} cm (rod moved {moved:.2e} cm), |ΔD| {ed:.2e}");
-    // Measured 2.6e-8 cm in X and 1.2e-7 in the triads.
-    assert!(ex < 3e-7 && ed < 1.5e-6, "X {ex:.2e} D {ed:.2e}");
-    assert!(
-        moved > 100.0 * ex,
-        "the comparison must be on a rod that moved"
-    );
-}
 
 #[test]
 fn bad_requests_are_clear_errors() {

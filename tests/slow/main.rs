@@ -10,5 +10,6 @@ mod common;
 mod contact;
 mod converge_ladders;
 mod gpu_check;
+mod gpu_runs;
 mod michell;
 mod resume;
