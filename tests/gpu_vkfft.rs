@@ -4,8 +4,8 @@
 //! SKIPPED on stderr and passes; with `IBROD_REQUIRE_GPU=1` (CI) it fails.
 
 use ibrod::device::GpuContext;
+use ibrod::fluid::gpu::buffers::STORAGE;
 use ibrod::fluid::gpu::fft::{FftBuffers, GpuFft, Stamps};
-use ibrod::fluid::gpu::kernels::STORAGE;
 use ibrod::fluid::gpu::vkfft::VkFft;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex64;

@@ -8,6 +8,7 @@
 //! workgroup memory where a separate pass would write them out and read
 //! them back (`super::fused`).
 
+use super::buffers::STORAGE;
 use super::fft::{FftBuffers, GpuFft, Stamps};
 use super::fused::{RhsX, SolveConstants, ZSolve};
 use super::kernels::{self, GpuPoint, GridBuffers, Kernel, RodHeader};
@@ -291,13 +292,13 @@ impl GpuFluid {
             self.bufs.rod = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("rod"),
                 size: kernels::rod_bytes(cap),
-                usage: kernels::STORAGE,
+                usage: STORAGE,
                 mapped_at_creation: false,
             });
             self.bufs.out = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("U,W"),
                 size: 32 * cap as u64,
-                usage: kernels::STORAGE,
+                usage: STORAGE,
                 mapped_at_creation: false,
             });
             self.bufs.capacity = cap;

@@ -15,7 +15,8 @@
 //! cannot run one (workgroup memory, storage buffers per stage, a z-line
 //! too long) the step keeps its separate passes.
 
-use super::kernels::{GridBuffers, uniform};
+use super::buffers::uniform;
+use super::kernels::GridBuffers;
 use super::shaders::{self, bindings, wgsl_struct};
 use super::split::Split;
 use super::stockham::{FftLines, FftRealX, Pass, StockhamFft, grid};

@@ -3,12 +3,12 @@
 //! binding), the pipeline and bind group over the backend's buffers, and how
 //! it is dispatched. Sources come from `super::shaders`.
 
+use super::buffers::{STORAGE, fold, uniform};
 use super::shaders::{self, Field, Layout, bindings, wgsl_struct};
 use super::split::{self, Split};
 use crate::device::GpuContext;
 use crate::fluid::FluidParams;
 use anyhow::Result;
-use bytemuck::Pod;
 use wgpu::util::DeviceExt;
 
 /// Threads per workgroup of spread.wgsl and interpolate.wgsl (one
@@ -87,10 +87,6 @@ pub const ROD: Layout = Layout {
     size: None,
 };
 
-pub const STORAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
-    .union(wgpu::BufferUsages::COPY_SRC)
-    .union(wgpu::BufferUsages::COPY_DST);
-
 impl GridBuffers {
     pub fn new(ctx: &GpuContext, split: Split, capacity: usize) -> GridBuffers {
         let n = split.n as usize;
@@ -144,27 +140,6 @@ impl GridBuffers {
 
 pub fn rod_bytes(capacity: usize) -> u64 {
     (std::mem::size_of::<RodHeader>() + std::mem::size_of::<GpuPoint>() * capacity.max(1)) as u64
-}
-
-/// Workgroup counts for a 1-D problem of `groups` groups, folded into 2-D
-/// when it exceeds the per-dimension limit; shaders linearise it back with
-/// `@builtin(num_workgroups)`.
-pub fn fold(groups: u32, max_dim: u32) -> (u32, u32) {
-    if groups <= max_dim {
-        (groups.max(1), 1)
-    } else {
-        (max_dim, groups.div_ceil(max_dim))
-    }
-}
-
-/// A uniform buffer holding `v`, rewritable (a fused pass's hold-mean flag).
-pub(super) fn uniform<T: Pod>(ctx: &GpuContext, label: &str, v: &T) -> wgpu::Buffer {
-    ctx.device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: bytemuck::bytes_of(v),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        })
 }
 
 /// A compiled kernel with its bind group and grid of workgroups.

@@ -2,6 +2,7 @@
 //! the FFT solve and interpolation, behind the same `FluidBackend` trait as
 //! the CPU oracle. Fields are f32 on the device, in the CPU's layout.
 
+pub mod buffers;
 pub mod fft;
 pub mod floor;
 pub mod fluid;

@@ -13,6 +13,7 @@
 //!
 //! A scene whose grid fits one binding pays nothing: `parts` is 1.
 
+use super::buffers::STORAGE;
 use crate::device::GpuContext;
 use anyhow::{Result, bail};
 
@@ -134,7 +135,7 @@ impl Field {
                         format!("{label}[{c}]")
                     }),
                     size: chunk_bytes,
-                    usage: super::kernels::STORAGE,
+                    usage: STORAGE,
                     mapped_at_creation: false,
                 })
             })

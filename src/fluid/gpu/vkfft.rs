@@ -40,8 +40,8 @@
 //! current device allows. `VkFft::new` checks every pass against the device
 //! limits and fails with a message naming the limit.
 
+use super::buffers::{STORAGE, fold};
 use super::fft::{FftBuffers, GpuFft, Stamps};
-use super::kernels::{STORAGE, fold};
 use crate::device::GpuContext;
 use anyhow::{Context, Result, anyhow, bail, ensure};
 use std::borrow::Cow;
