@@ -5,11 +5,11 @@
 //! - real fields: N³ f32, x-fastest, `i + N (j + N k)`;
 //! - half spectra: (N/2 + 1) N² complex f32 (`vec2<f32>`), m_x fastest,
 //!   `m_x + (N/2 + 1) (m_y + N m_z)`, m_x in 0..=N/2.
+//!
+//! The implementations (`super::stockham`, `super::vkfft`) depend on this
+//! module, never the reverse.
 
 use crate::device::GpuContext;
-
-/// The project's own implementation (`--fft stockham`), in `super::stockham`.
-pub use super::stockham::StockhamFft;
 
 /// The buffers one FFT plan is bound to: three components each, every
 /// component as its z-slab chunks (one buffer unless the grid is split,
