@@ -484,10 +484,10 @@ fn larger_sizes() {
 /// One dispatch of `shader` (fft_lines or fft_real_x, unsplit) with the
 /// given parameters over `lines.div_ceil(batch)` workgroups.
 fn dispatch_lines(shader: &str, p: ibrod::fluid::gpu::stockham::Params, bind: &[&wgpu::Buffer]) {
-    use ibrod::fluid::gpu::shaders;
+    use ibrod::fluid::gpu::{registry, shaders};
     use wgpu::util::DeviceExt;
     let c = ctx();
-    let pipeline = shaders::pipeline(c, shaders::shader_named(shader).unwrap()).unwrap();
+    let pipeline = shaders::pipeline(c, registry::shader_named(shader).unwrap()).unwrap();
     let uniform = c
         .device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {

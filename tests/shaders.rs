@@ -1,11 +1,13 @@
 //! Every shader parses and validates with naga, checked on exactly the
-//! source the library compiles (`ibrod::fluid::gpu::shaders`): the generated
-//! declarations, the file and its appended parts. Needs no adapter, so a
+//! source the library compiles (each kernel's `Shader`, as
+//! `ibrod::fluid::gpu::registry` lists them): the generated declarations,
+//! the file and its appended parts. Needs no adapter, so a
 //! broken shader fails here before any GPU test runs. Beyond validity, the
 //! Rust side and the WGSL must agree on every binding (name, index, access)
 //! and on the layout of every struct the host writes into a buffer.
 
-use ibrod::fluid::gpu::shaders::{Access, SHADERS, Shader};
+use ibrod::fluid::gpu::registry::{self, SHADERS};
+use ibrod::fluid::gpu::shaders::{Access, Shader};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -61,7 +63,7 @@ fn reflected(s: &Shader, module: &naga::Module) -> Vec<(u32, String, Access)> {
 #[test]
 fn every_compute_shader_validates_as_the_library_assembles_it() {
     for s in SHADERS {
-        let src = ibrod::fluid::gpu::shaders::source(s.name).unwrap();
+        let src = registry::source(s.name).unwrap();
         let module = parse(s.file, &src);
         for ep in s.entry_points {
             assert!(
@@ -182,8 +184,9 @@ fn generated_structs_have_the_rust_layout() {
 
 #[test]
 fn every_file_in_shaders_is_registered_or_rendered() {
-    // A kernel file missing from the registry would never be validated
-    // here (nor compiled by the library).
+    // A kernel missing from the registry would never be validated here,
+    // yet the library, which compiles each kernel's own `Shader`, would
+    // still run it.
     let registered: BTreeSet<String> = SHADERS.iter().map(|s| s.file.to_string()).collect();
     let compute: BTreeSet<String> = files_ending(".wgsl")
         .into_iter()
@@ -200,11 +203,9 @@ fn every_file_in_shaders_is_registered_or_rendered() {
         "shaders/*.wgsl.inc vs the parts the registry appends"
     );
     for k in ["interpolate", "rhs", "solve", "spread", "reduce"] {
-        assert!(ibrod::fluid::gpu::shaders::source(k).is_ok(), "{k} missing");
+        assert!(registry::source(k).is_ok(), "{k} missing");
     }
-    let err = ibrod::fluid::gpu::shaders::source("nonesuch")
-        .unwrap_err()
-        .to_string();
+    let err = registry::source("nonesuch").unwrap_err().to_string();
     assert!(err.contains("nonesuch") && err.contains("spread"), "{err}");
 }
 

@@ -16,10 +16,13 @@
 //! too long) the step keeps its separate passes.
 
 use super::buffers::uniform;
-use super::kernels::GridBuffers;
-use super::shaders::{self, bindings, wgsl_struct};
+use super::kernels::{GridBuffers, RodHeader};
+use super::shaders::{
+    self, F, FFT_STAGES, GridVar, RHS_TERMS, S, SOLVE_MODE, SPECTRA3, Shader, U, bindings,
+    wgsl_file, wgsl_struct,
+};
 use super::split::Split;
-use super::stockham::{FftLines, FftRealX, Pass, StockhamFft, grid};
+use super::stockham::{self, FftLines, FftRealX, Pass, StockhamFft, grid};
 use crate::device::GpuContext;
 use crate::fluid::FluidParams;
 use anyhow::{Result, bail};
@@ -29,6 +32,8 @@ use anyhow::{Result, bail};
 pub const FUSED_HALF: u32 = 1536;
 /// Bytes of workgroup memory each fused kernel declares.
 pub const FUSED_WORKGROUP_BYTES: u32 = 2 * FUSED_HALF * 8;
+// The fused kernels run the Stockham stages on wider workgroup arrays.
+const FUSED_CONSTS: &[(&str, u32)] = &[("WG", stockham::WORKGROUP), ("HALF", FUSED_HALF)];
 
 wgsl_struct! {
     /// fft_rhs_x.wgsl's `Params`: the x pass's line layout and the
@@ -75,6 +80,21 @@ bindings! {
         s2: ReadWrite = 11,
     }
 }
+
+// Named: a borrow of indexed elements in an argument is not promoted to
+// 'static.
+const RHS_X_GRID: &[GridVar] = &[U[0], U[1], U[2], F[0], F[1], F[2], S[0], S[1], S[2]];
+
+/// fft_rhs_x.wgsl, from uⁿ and f_b to the three half spectra.
+pub const FFT_RHS_X: Shader = Shader::new(
+    "fft_rhs_x",
+    wgsl_file!("fft_rhs_x"),
+    &[FFT_STAGES, RHS_TERMS, SPECTRA3],
+    FUSED_CONSTS,
+    &[RhsXParams::LAYOUT, RodHeader::LAYOUT],
+    FftRhsXBindings::SLOTS,
+)
+.with_grid(RHS_X_GRID);
 
 /// The right-hand side folded into the forward x pass, three components
 /// in one dispatch. It reads the rod header, so it is rebuilt when the rod
@@ -129,7 +149,7 @@ impl RhsX {
             inv_h: (1.0 / fp.grid.h()) as f32,
             ..Default::default()
         };
-        let shader = shaders::shader_named("fft_rhs_x")?;
+        let shader = &FFT_RHS_X;
         let pipeline = shaders::pipeline_split(ctx, shader, split)?;
         let params = uniform(ctx, "fft_rhs_x params", &p);
         let [u0, u1, u2] = GridBuffers::named(["u0", "u1", "u2"], &b.u);
@@ -216,6 +236,17 @@ bindings! {
     }
 }
 
+/// fft_z_solve.wgsl, in place over the three half spectra.
+pub const FFT_Z_SOLVE: Shader = Shader::new(
+    "fft_z_solve",
+    wgsl_file!("fft_z_solve"),
+    &[FFT_STAGES, SOLVE_MODE, SPECTRA3],
+    FUSED_CONSTS,
+    &[ZSolveParams::LAYOUT],
+    FftZSolveBindings::SLOTS,
+)
+.with_grid(S);
+
 /// The z pass of the forward transform, the solve (57)-(58) and the z pass
 /// of the inverse in one dispatch over all three components
 /// (`shaders/fft_z_solve.wgsl`): the spectra cross memory once instead of
@@ -277,7 +308,7 @@ impl ZSolve {
             inv_n3: solve.inv_n3,
             ..Default::default()
         };
-        let shader = shaders::shader_named("fft_z_solve")?;
+        let shader = &FFT_Z_SOLVE;
         let pipeline = shaders::pipeline_split(ctx, shader, split)?;
         let uniform = uniform(ctx, "fft_z_solve params", &params);
         let extra = shader.chunk_entries(

@@ -1,11 +1,16 @@
 //! The fluid kernels in `shaders/`: for each, its parameters (a struct
 //! generated into the WGSL), its bindings (a Rust type naming every WGSL
-//! binding), the pipeline and bind group over the backend's buffers, and how
-//! it is dispatched. Sources come from `super::shaders`.
+//! binding), its [`Shader`] (how `super::shaders` assembles its source),
+//! the pipeline and bind group over the backend's buffers, and how it is
+//! dispatched. Also the buffers they share: the grid fields and the rod
+//! upload.
 
 use super::buffers::{STORAGE, fold, uniform};
-use super::shaders::{self, Field, Layout, bindings, wgsl_struct};
-use super::split::{self, Split};
+use super::shaders::{
+    self, DELTA_WEIGHTS, F, Field, GridVar, Layout, RHS_TERMS, S, SOLVE_MODE, Shader, U, bindings,
+    grid_var, wgsl_file, wgsl_struct,
+};
+use super::split::{self, Split, Unit};
 use crate::device::GpuContext;
 use crate::fluid::FluidParams;
 use anyhow::Result;
@@ -17,6 +22,11 @@ pub const POINT_WORKGROUP: u32 = 64;
 /// Threads per workgroup of rhs.wgsl, solve.wgsl and reduce.wgsl (one
 /// invocation per node or mode).
 pub const CELL_WORKGROUP: u32 = 256;
+
+const POINT_WG: (&str, u32) = ("WG", POINT_WORKGROUP);
+const CELL_WG: (&str, u32) = ("WG", CELL_WORKGROUP);
+/// One δ support grown by one node per side (delta::MAX_SUPPORT + 2).
+const MAX_GROWN: (&str, u32) = ("MAX_GROWN", crate::fluid::delta::MAX_SUPPORT as u32 + 2);
 
 /// The device buffers of one fluid grid and its rod points.
 pub struct GridBuffers {
@@ -201,18 +211,55 @@ bindings! {
     }
 }
 
+/// spread.wgsl, adding into f_b's three components.
+pub const SPREAD: Shader = Shader::new(
+    "spread",
+    wgsl_file!("spread"),
+    &[DELTA_WEIGHTS],
+    &[POINT_WG, MAX_GROWN],
+    &[
+        CouplingParams::LAYOUT,
+        GpuPoint::LAYOUT,
+        RodHeader::LAYOUT,
+        ROD,
+    ],
+    SpreadBindings::SLOTS,
+)
+.with_grid(&[
+    grid_var("fb0", "atomic<i32>", Unit::Real),
+    grid_var("fb1", "atomic<i32>", Unit::Real),
+    grid_var("fb2", "atomic<i32>", Unit::Real),
+]);
+
+/// interpolate.wgsl, reading uⁿ.
+pub const INTERPOLATE: Shader = Shader::new(
+    "interpolate",
+    wgsl_file!("interpolate"),
+    &[DELTA_WEIGHTS],
+    &[POINT_WG, MAX_GROWN],
+    &[
+        CouplingParams::LAYOUT,
+        GpuPoint::LAYOUT,
+        RodHeader::LAYOUT,
+        ROD,
+    ],
+    InterpolateBindings::SLOTS,
+)
+.with_grid(U);
+
 /// One workgroup per rod point over its grown δ support: what spreading and
 /// interpolation have in common. `bind` makes the bind group given the
 /// pipeline and the uniform parameters.
 fn per_point(
     ctx: &GpuContext,
     split: Split,
-    label: &'static str,
+    shader: &'static Shader,
     params: CouplingParams,
     bind: impl FnOnce(&wgpu::ComputePipeline, &wgpu::Buffer) -> wgpu::BindGroup,
     points: usize,
 ) -> Result<Kernel> {
-    let pipeline = shaders::pipeline_split(ctx, shaders::shader_named(label)?, split)?;
+    let label = shader.name;
+    let pipeline = shaders::pipeline_split(ctx, shader, split)?;
     let params = uniform(ctx, label, &params);
     let bind_group = bind(&pipeline, &params);
     let groups = fold(
@@ -255,8 +302,7 @@ pub fn delta_lanes(delta: &crate::fluid::delta::DeltaKernel) -> (u32, f32, f32) 
 /// spread.wgsl: force and torque of every point onto f_b (53).
 pub fn spread(ctx: &GpuContext, b: &GridBuffers, h: f64, points: usize) -> Result<Kernel> {
     let params = coupling_params(b, h, 0.0);
-    let extra = shaders::shader_named("spread")?
-        .chunk_entries(b.split, &GridBuffers::named(["fb0", "fb1", "fb2"], &b.f))?;
+    let extra = SPREAD.chunk_entries(b.split, &GridBuffers::named(["fb0", "fb1", "fb2"], &b.f))?;
     let bind = |pipeline: &wgpu::ComputePipeline, p: &wgpu::Buffer| {
         SpreadBindings {
             p: p.as_entire_binding(),
@@ -267,14 +313,14 @@ pub fn spread(ctx: &GpuContext, b: &GridBuffers, h: f64, points: usize) -> Resul
         }
         .bind_group_with(&ctx.device, "spread", pipeline, extra)
     };
-    per_point(ctx, b.split, "spread", params, bind, points)
+    per_point(ctx, b.split, &SPREAD, params, bind, points)
 }
 
 /// interpolate.wgsl: U and W at every point (59)-(60).
 pub fn interpolate(ctx: &GpuContext, b: &GridBuffers, h: f64, points: usize) -> Result<Kernel> {
     let params = coupling_params(b, h, (h * h * h) as f32);
-    let extra = shaders::shader_named("interpolate")?
-        .chunk_entries(b.split, &GridBuffers::named(["u0", "u1", "u2"], &b.u))?;
+    let extra =
+        INTERPOLATE.chunk_entries(b.split, &GridBuffers::named(["u0", "u1", "u2"], &b.u))?;
     let bind = |pipeline: &wgpu::ComputePipeline, p: &wgpu::Buffer| {
         InterpolateBindings {
             p: p.as_entire_binding(),
@@ -286,7 +332,7 @@ pub fn interpolate(ctx: &GpuContext, b: &GridBuffers, h: f64, points: usize) -> 
         }
         .bind_group_with(&ctx.device, "interpolate", pipeline, extra)
     };
-    per_point(ctx, b.split, "interpolate", params, bind, points)
+    per_point(ctx, b.split, &INTERPOLATE, params, bind, points)
 }
 
 wgsl_struct! {
@@ -319,10 +365,25 @@ bindings! {
     }
 }
 
+// Named: a borrow of indexed elements in an argument is not promoted to
+// 'static.
+const RHS_GRID: &[GridVar] = &[U[0], U[1], U[2], F[0], F[1], F[2]];
+
+/// rhs.wgsl, reading uⁿ and rewriting f_b as r.
+pub const RHS: Shader = Shader::new(
+    "rhs",
+    wgsl_file!("rhs"),
+    &[RHS_TERMS],
+    &[CELL_WG],
+    &[RhsParams::LAYOUT, RodHeader::LAYOUT],
+    RhsBindings::SLOTS,
+)
+.with_grid(RHS_GRID);
+
 /// rhs.wgsl: r = (ρ/Δt) u − ρ (u·∇) u + f_b, in place over f_b (57), with
 /// u·∇ in the form `fp.advection`.
 pub fn rhs(ctx: &GpuContext, b: &GridBuffers, fp: &FluidParams) -> Result<Kernel> {
-    let shader = shaders::shader_named("rhs")?;
+    let shader = &RHS;
     let pipeline = shaders::pipeline_split(ctx, shader, b.split)?;
     let p = RhsParams {
         n: b.n as u32,
@@ -388,6 +449,17 @@ bindings! {
     }
 }
 
+/// solve.wgsl, in place over the three half spectra.
+pub const SOLVE: Shader = Shader::new(
+    "solve",
+    wgsl_file!("solve"),
+    &[SOLVE_MODE],
+    &[CELL_WG],
+    &[SolveParams::LAYOUT],
+    SolveBindings::SLOTS,
+)
+.with_grid(S);
+
 /// solve.wgsl: Helmholtz solve and projection per mode (docs/numerics.md §7). Owns
 /// the symbol tables g(m), λ(m), computed in f64.
 pub struct Solve {
@@ -407,7 +479,7 @@ pub fn solve(
     dt: f64,
 ) -> Result<Solve> {
     let n = b.n;
-    let shader = shaders::shader_named("solve")?;
+    let shader = &SOLVE;
     let pipeline = shaders::pipeline_split(ctx, shader, b.split)?;
     let (g, lam) = crate::fluid::cpu::spectral::symbols(&crate::fluid::Grid::new(n, h * n as f64));
     let g32: Vec<f32> = g.iter().map(|&v| v as f32).collect();
@@ -485,6 +557,17 @@ bindings! {
     }
 }
 
+/// reduce.wgsl, reading uⁿ.
+pub const REDUCE: Shader = Shader::new(
+    "reduce",
+    wgsl_file!("reduce"),
+    &[],
+    &[CELL_WG],
+    &[ReduceParams::LAYOUT],
+    ReduceBindings::SLOTS,
+)
+.with_grid(U);
+
 /// reduce.wgsl: partial Σ|u|² and max|u|² for diagnostics.
 pub struct Reduce {
     pub kernel: Kernel,
@@ -493,7 +576,7 @@ pub struct Reduce {
 }
 
 pub fn reduce(ctx: &GpuContext, b: &GridBuffers) -> Result<Reduce> {
-    let shader = shaders::shader_named("reduce")?;
+    let shader = &REDUCE;
     let pipeline = shaders::pipeline_split(ctx, shader, b.split)?;
     let cells = (b.n * b.n * b.n) as u32;
     // Enough groups to fill a large GPU, few enough to read back in one go.

@@ -8,6 +8,7 @@ pub mod floor;
 pub mod fluid;
 pub mod fused;
 pub mod kernels;
+pub mod registry;
 pub mod shaders;
 pub mod split;
 pub mod stockham;

@@ -1,7 +1,9 @@
-//! Where every compute shader's source comes from: one registry of the
-//! kernels in `shaders/`, and [`source`], the one function that assembles
-//! what the device compiles. tests/shaders.rs validates exactly that output
-//! with naga, so the build and the test cannot drift apart.
+//! How every compute shader's source is put together: a kernel declares
+//! its [`Shader`] beside its Rust types, and [`Shader::source_split`] is
+//! the one function that assembles what the device compiles from it. The
+//! list of every kernel is `super::registry`, which tests/shaders.rs
+//! validates with naga on exactly that output, so the build and the test
+//! cannot drift apart.
 //!
 //! A kernel's source is, in order:
 //! 1. declarations generated from Rust: its constants (workgroup sizes,
@@ -23,6 +25,9 @@
 //! business); each kernel's Rust binding type (see [`bindings!`]) names
 //! them, and the same test compares names, indices and access with naga's
 //! reflection of the module's global variables.
+//!
+//! This module knows no kernel: the kernels depend on it, and the
+//! registry on them.
 
 use super::split::{Split, Unit};
 use anyhow::{Result, anyhow};
@@ -223,6 +228,41 @@ pub struct GridVar {
 }
 
 impl Shader {
+    /// The kernel `name` with entry point `main` and no grid fields.
+    pub(super) const fn new(
+        name: &'static str,
+        (file, body): (&'static str, &'static str),
+        parts: &'static [(&'static str, &'static str)],
+        consts: &'static [(&'static str, u32)],
+        structs: &'static [Layout],
+        bindings: &'static [Slot],
+    ) -> Shader {
+        Shader {
+            name,
+            file,
+            body,
+            parts,
+            consts,
+            structs,
+            bindings,
+            entry_points: &["main"],
+            grid: &[],
+        }
+    }
+
+    /// This kernel with `grid` as its grid-field bindings.
+    pub(super) const fn with_grid(self, grid: &'static [GridVar]) -> Shader {
+        Shader { grid, ..self }
+    }
+
+    /// This kernel with pipelines for `entry_points` instead of `main`.
+    pub(super) const fn with_entry_points(self, entry_points: &'static [&'static str]) -> Shader {
+        Shader {
+            entry_points,
+            ..self
+        }
+    }
+
     /// The WGSL the device compiles for unsplit grid fields: generated
     /// declarations, the file, its parts.
     pub fn source(&self) -> String {
@@ -375,27 +415,7 @@ impl Shader {
     }
 }
 
-const DELTA_WEIGHTS: (&str, &str) = (
-    "delta_weights.wgsl.inc",
-    include_str!("../../../shaders/delta_weights.wgsl.inc"),
-);
-const RHS_TERMS: (&str, &str) = (
-    "rhs_terms.wgsl.inc",
-    include_str!("../../../shaders/rhs_terms.wgsl.inc"),
-);
-const SOLVE_MODE: (&str, &str) = (
-    "solve_mode.wgsl.inc",
-    include_str!("../../../shaders/solve_mode.wgsl.inc"),
-);
-const SPECTRA3: (&str, &str) = (
-    "spectra3.wgsl.inc",
-    include_str!("../../../shaders/spectra3.wgsl.inc"),
-);
-const FFT_STAGES: (&str, &str) = (
-    "fft_stages.wgsl.inc",
-    include_str!("../../../shaders/fft_stages.wgsl.inc"),
-);
-
+/// `shaders/NAME.wgsl` as (file name, text), for [`Shader::new`].
 macro_rules! wgsl_file {
     ($name:literal) => {
         (
@@ -404,208 +424,54 @@ macro_rules! wgsl_file {
         )
     };
 }
+pub(crate) use wgsl_file;
 
-const fn shader(
-    name: &'static str,
-    (file, body): (&'static str, &'static str),
-    parts: &'static [(&'static str, &'static str)],
-    consts: &'static [(&'static str, u32)],
-    structs: &'static [Layout],
-    bindings: &'static [Slot],
-) -> Shader {
-    Shader {
-        name,
-        file,
-        body,
-        parts,
-        consts,
-        structs,
-        bindings,
-        entry_points: &["main"],
-        grid: &[],
-    }
-}
+// The shared parts (`shaders/*.wgsl.inc`), each appended to every kernel
+// that lists it.
+pub(super) const DELTA_WEIGHTS: (&str, &str) = (
+    "delta_weights.wgsl.inc",
+    include_str!("../../../shaders/delta_weights.wgsl.inc"),
+);
+pub(super) const RHS_TERMS: (&str, &str) = (
+    "rhs_terms.wgsl.inc",
+    include_str!("../../../shaders/rhs_terms.wgsl.inc"),
+);
+pub(super) const SOLVE_MODE: (&str, &str) = (
+    "solve_mode.wgsl.inc",
+    include_str!("../../../shaders/solve_mode.wgsl.inc"),
+);
+pub(super) const SPECTRA3: (&str, &str) = (
+    "spectra3.wgsl.inc",
+    include_str!("../../../shaders/spectra3.wgsl.inc"),
+);
+pub(super) const FFT_STAGES: (&str, &str) = (
+    "fft_stages.wgsl.inc",
+    include_str!("../../../shaders/fft_stages.wgsl.inc"),
+);
 
-const fn grid(name: &'static str, elem: &'static str, unit: Unit) -> GridVar {
+pub(super) const fn grid_var(name: &'static str, elem: &'static str, unit: Unit) -> GridVar {
     GridVar { name, elem, unit }
 }
 
-const S: &[GridVar] = &[
-    grid("s0", "vec2<f32>", Unit::Spectrum),
-    grid("s1", "vec2<f32>", Unit::Spectrum),
-    grid("s2", "vec2<f32>", Unit::Spectrum),
+// The grid fields several kernels bind under the same names: the half
+// spectra, f_b (fixed point, overwritten by r) and uⁿ.
+pub(super) const S: &[GridVar] = &[
+    grid_var("s0", "vec2<f32>", Unit::Spectrum),
+    grid_var("s1", "vec2<f32>", Unit::Spectrum),
+    grid_var("s2", "vec2<f32>", Unit::Spectrum),
 ];
 
-const F: &[GridVar] = &[
-    grid("f0", "i32", Unit::Real),
-    grid("f1", "i32", Unit::Real),
-    grid("f2", "i32", Unit::Real),
+pub(super) const F: &[GridVar] = &[
+    grid_var("f0", "i32", Unit::Real),
+    grid_var("f1", "i32", Unit::Real),
+    grid_var("f2", "i32", Unit::Real),
 ];
 
-const U: &[GridVar] = &[
-    grid("u0", "f32", Unit::Real),
-    grid("u1", "f32", Unit::Real),
-    grid("u2", "f32", Unit::Real),
+pub(super) const U: &[GridVar] = &[
+    grid_var("u0", "f32", Unit::Real),
+    grid_var("u1", "f32", Unit::Real),
+    grid_var("u2", "f32", Unit::Real),
 ];
-
-/// Every compute shader of the project (the renderer's `render_*.wgsl`
-/// are not compute kernels and live with src/render).
-pub const SHADERS: &[Shader] = {
-    use super::fused as f;
-    use super::kernels as k;
-    use super::stockham as s;
-    use super::vkfft as v;
-    // One δ support grown by one node per side (delta::MAX_SUPPORT + 2).
-    const MAX_GROWN: (&str, u32) = ("MAX_GROWN", crate::fluid::delta::MAX_SUPPORT as u32 + 2);
-    const POINT_WG: (&str, u32) = ("WG", k::POINT_WORKGROUP);
-    const CELL_WG: (&str, u32) = ("WG", k::CELL_WORKGROUP);
-    const FFT_CONSTS: &[(&str, u32)] = &[("WG", s::WORKGROUP), ("HALF", s::HALF)];
-    &[
-        Shader {
-            grid: &[
-                grid("fb0", "atomic<i32>", Unit::Real),
-                grid("fb1", "atomic<i32>", Unit::Real),
-                grid("fb2", "atomic<i32>", Unit::Real),
-            ],
-            ..shader(
-                "spread",
-                wgsl_file!("spread"),
-                &[DELTA_WEIGHTS],
-                &[POINT_WG, MAX_GROWN],
-                &[
-                    k::CouplingParams::LAYOUT,
-                    k::GpuPoint::LAYOUT,
-                    k::RodHeader::LAYOUT,
-                    k::ROD,
-                ],
-                k::SpreadBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: U,
-            ..shader(
-                "interpolate",
-                wgsl_file!("interpolate"),
-                &[DELTA_WEIGHTS],
-                &[POINT_WG, MAX_GROWN],
-                &[
-                    k::CouplingParams::LAYOUT,
-                    k::GpuPoint::LAYOUT,
-                    k::RodHeader::LAYOUT,
-                    k::ROD,
-                ],
-                k::InterpolateBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: &[U[0], U[1], U[2], F[0], F[1], F[2]],
-            ..shader(
-                "rhs",
-                wgsl_file!("rhs"),
-                &[RHS_TERMS],
-                &[CELL_WG],
-                &[k::RhsParams::LAYOUT, k::RodHeader::LAYOUT],
-                k::RhsBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: S,
-            ..shader(
-                "solve",
-                wgsl_file!("solve"),
-                &[SOLVE_MODE],
-                &[CELL_WG],
-                &[k::SolveParams::LAYOUT],
-                k::SolveBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: U,
-            ..shader(
-                "reduce",
-                wgsl_file!("reduce"),
-                &[],
-                &[CELL_WG],
-                &[k::ReduceParams::LAYOUT],
-                k::ReduceBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: &[
-                grid("real", "vec2<f32>", Unit::RealPair),
-                grid("spec", "vec2<f32>", Unit::Spectrum),
-            ],
-            ..shader(
-                "fft_real_x",
-                wgsl_file!("fft_real_x"),
-                &[FFT_STAGES],
-                FFT_CONSTS,
-                &[s::Params::LAYOUT],
-                s::FftRealXBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: &[grid("data", "vec2<f32>", Unit::Spectrum)],
-            ..shader(
-                "fft_lines",
-                wgsl_file!("fft_lines"),
-                &[FFT_STAGES],
-                FFT_CONSTS,
-                &[s::Params::LAYOUT],
-                s::FftLinesBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: S,
-            ..shader(
-                "fft_z_solve",
-                wgsl_file!("fft_z_solve"),
-                &[FFT_STAGES, SOLVE_MODE, SPECTRA3],
-                &[("WG", s::WORKGROUP), ("HALF", f::FUSED_HALF)],
-                &[f::ZSolveParams::LAYOUT],
-                f::FftZSolveBindings::SLOTS,
-            )
-        },
-        Shader {
-            grid: &[U[0], U[1], U[2], F[0], F[1], F[2], S[0], S[1], S[2]],
-            ..shader(
-                "fft_rhs_x",
-                wgsl_file!("fft_rhs_x"),
-                &[FFT_STAGES, RHS_TERMS, SPECTRA3],
-                &[("WG", s::WORKGROUP), ("HALF", f::FUSED_HALF)],
-                &[f::RhsXParams::LAYOUT, k::RodHeader::LAYOUT],
-                f::FftRhsXBindings::SLOTS,
-            )
-        },
-        Shader {
-            entry_points: &["main", "unpack"],
-            ..shader(
-                "vkfft_pack",
-                wgsl_file!("vkfft_pack"),
-                &[],
-                &[("WG", v::PACK_WG)],
-                &[],
-                v::PackBindings::SLOTS,
-            )
-        },
-    ]
-};
-
-/// The registered shader called `name`.
-pub fn shader_named(name: &str) -> Result<&'static Shader> {
-    SHADERS.iter().find(|s| s.name == name).ok_or_else(|| {
-        anyhow!(
-            "no compute shader named {name:?}; the registered ones are {:?}",
-            SHADERS.iter().map(|s| s.name).collect::<Vec<_>>()
-        )
-    })
-}
-
-/// The WGSL source of the compute shader `name`, exactly as the device
-/// compiles it.
-pub fn source(name: &str) -> Result<String> {
-    Ok(shader_named(name)?.source())
-}
 
 /// The compute pipeline of `shader`'s entry point `main`.
 pub fn pipeline(

@@ -11,8 +11,8 @@
 //! computed in f64 on the host. No atomics: results are deterministic.
 
 use super::fft::{FftBuffers, GpuFft, Stamps};
-use super::shaders::{self, bindings, wgsl_struct};
-use super::split::Split;
+use super::shaders::{self, FFT_STAGES, Shader, bindings, grid_var, wgsl_file, wgsl_struct};
+use super::split::{Split, Unit};
 use crate::device::GpuContext;
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
@@ -23,6 +23,7 @@ pub const WORKGROUP: u32 = 64;
 pub const HALF: u32 = 1024;
 /// Bytes of workgroup memory both kernels declare: 2 × HALF vec2<f32>.
 const WORKGROUP_BYTES: u32 = 2 * HALF * 8;
+const FFT_CONSTS: &[(&str, u32)] = &[("WG", WORKGROUP), ("HALF", HALF)];
 
 wgsl_struct! {
     /// Uniform parameters shared by both kernels (`Params`).
@@ -43,26 +44,6 @@ wgsl_struct! {
         pub tw_step: u32,
         /// 0 forward, 1 inverse.
         pub inverse: u32,
-    }
-}
-
-bindings! {
-    /// fft_real_x.wgsl's bindings: the real field read as pairs, and its
-    /// half spectrum.
-    pub struct FftRealXBindings {
-        p: Uniform = 0,
-        tw: Read = 1,
-        real: ReadWrite = 2,
-        spec: ReadWrite = 3,
-    }
-}
-
-bindings! {
-    /// fft_lines.wgsl's bindings: the half spectrum, transformed in place.
-    pub struct FftLinesBindings {
-        p: Uniform = 0,
-        tw: Read = 1,
-        data: ReadWrite = 2,
     }
 }
 
@@ -119,6 +100,31 @@ impl Pass {
 /// or complex-to-real (inverse), over the N² x-lines.
 pub struct FftRealX;
 
+bindings! {
+    /// fft_real_x.wgsl's bindings: the real field read as pairs, and its
+    /// half spectrum.
+    pub struct FftRealXBindings {
+        p: Uniform = 0,
+        tw: Read = 1,
+        real: ReadWrite = 2,
+        spec: ReadWrite = 3,
+    }
+}
+
+/// fft_real_x.wgsl, between a real field and its half spectrum.
+pub const FFT_REAL_X: Shader = Shader::new(
+    "fft_real_x",
+    wgsl_file!("fft_real_x"),
+    &[FFT_STAGES],
+    FFT_CONSTS,
+    &[Params::LAYOUT],
+    FftRealXBindings::SLOTS,
+)
+.with_grid(&[
+    grid_var("real", "vec2<f32>", Unit::RealPair),
+    grid_var("spec", "vec2<f32>", Unit::Spectrum),
+]);
+
 impl FftRealX {
     pub(super) fn params(n: u32, inverse: bool) -> Params {
         let m = n / 2;
@@ -138,6 +144,26 @@ impl FftRealX {
 /// Drives `shaders/fft_lines.wgsl`: complex length-N line FFTs along y or z
 /// over the (N/2+1) N lines of a half spectrum, in place.
 pub struct FftLines;
+
+bindings! {
+    /// fft_lines.wgsl's bindings: the half spectrum, transformed in place.
+    pub struct FftLinesBindings {
+        p: Uniform = 0,
+        tw: Read = 1,
+        data: ReadWrite = 2,
+    }
+}
+
+/// fft_lines.wgsl, in place over one half spectrum.
+pub const FFT_LINES: Shader = Shader::new(
+    "fft_lines",
+    wgsl_file!("fft_lines"),
+    &[FFT_STAGES],
+    FFT_CONSTS,
+    &[Params::LAYOUT],
+    FftLinesBindings::SLOTS,
+)
+.with_grid(&[grid_var("data", "vec2<f32>", Unit::Spectrum)]);
 
 impl FftLines {
     /// `axis` 1 (y) or 2 (z). Lines are numbered l = m_x + (N/2+1) m_other,
@@ -272,8 +298,8 @@ impl StockhamFft {
             contents: bytemuck::cast_slice(&tw),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let x_shader = shaders::shader_named("fft_real_x")?;
-        let l_shader = shaders::shader_named("fft_lines")?;
+        let x_shader = &FFT_REAL_X;
+        let l_shader = &FFT_LINES;
         let x_pipe = shaders::pipeline_split(ctx, x_shader, split)?;
         let l_pipe = shaders::pipeline_split(ctx, l_shader, split)?;
         let max_dim = l

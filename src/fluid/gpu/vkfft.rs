@@ -42,6 +42,7 @@
 
 use super::buffers::{STORAGE, fold};
 use super::fft::{FftBuffers, GpuFft, Stamps};
+use super::shaders::{Shader, bindings, wgsl_file};
 use crate::device::GpuContext;
 use anyhow::{Context, Result, anyhow, bail, ensure};
 use std::borrow::Cow;
@@ -53,18 +54,6 @@ use vkfft_rs::program_ir::{
 use vkfft_rs::{
     Backend, DeviceProfile, Direction, FftConfig, GpuVendor, ScalarType, TransformIr, TransformKind,
 };
-
-/// Workgroup size of vkfft_pack.wgsl (`WG`).
-pub const PACK_WG: u32 = 256;
-
-super::shaders::bindings! {
-    /// vkfft_pack.wgsl's bindings (both entry points): our real field and
-    /// vkfft-rs's complex-shaped real boundary.
-    pub struct PackBindings {
-        real: ReadWrite = 0,
-        cplx: ReadWrite = 1,
-    }
-}
 
 /// The vendor profile vkfft-rs plans with, from the adapter's PCI vendor id.
 /// Unknown vendors (lavapipe, llvmpipe, Apple) get NVIDIA's: vkfft-rs's
@@ -250,6 +239,29 @@ struct Pass {
     /// One bind group per component.
     bind: [wgpu::BindGroup; 3],
 }
+
+/// Workgroup size of vkfft_pack.wgsl (`WG`).
+pub const PACK_WG: u32 = 256;
+
+bindings! {
+    /// vkfft_pack.wgsl's bindings (both entry points): our real field and
+    /// vkfft-rs's complex-shaped real boundary.
+    pub struct PackBindings {
+        real: ReadWrite = 0,
+        cplx: ReadWrite = 1,
+    }
+}
+
+/// vkfft_pack.wgsl: `main` packs, `unpack` unpacks.
+pub const VKFFT_PACK: Shader = Shader::new(
+    "vkfft_pack",
+    wgsl_file!("vkfft_pack"),
+    &[],
+    &[("WG", PACK_WG)],
+    &[],
+    PackBindings::SLOTS,
+)
+.with_entry_points(&["main", "unpack"]);
 
 /// The VkFFT (vkfft-rs) implementation of [`GpuFft`].
 pub struct VkFft {
@@ -443,7 +455,7 @@ impl VkFft {
         }
         let pack_module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vkfft_pack"),
-            source: wgpu::ShaderSource::Wgsl(super::shaders::source("vkfft_pack")?.into()),
+            source: wgpu::ShaderSource::Wgsl(VKFFT_PACK.source().into()),
         });
         let entry = |name: &str| {
             dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
