@@ -13,10 +13,8 @@
 
 use crate::fluid::Precision;
 use crate::fluid::{Grid, VectorField};
-use crate::scene::Scene;
 use anyhow::{Context, Result, bail, ensure};
 use glam::{DMat3, DVec3};
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 pub use crate::run::state::{Checkpoint, Header, scene_differences, scene_hash};

@@ -5,7 +5,7 @@
 //! measured copy bandwidth, how far the step is from its byte floor
 //! (docs/numerics.md §14).
 
-use crate::fluid::{Backend, BackendKind, create};
+use crate::fluid::{Backend, BackendKind};
 use crate::run::{Run, Schedule, Writer};
 use crate::scene::{BUILTIN, Scene};
 use crate::session::Session;

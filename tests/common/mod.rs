@@ -100,10 +100,10 @@ pub fn ring(
 /// have it (cargo names it to them); the validation harness's tests share
 /// this module for its other helpers.
 pub fn ibrod() -> Command {
-    Command::new(
-        option_env!("CARGO_BIN_EXE_ibrod")
-            .expect("only the ibrod package's tests run the ibrod binary"),
-    )
+    match option_env!("CARGO_BIN_EXE_ibrod") {
+        Some(path) => Command::new(path),
+        None => panic!("only the ibrod package's tests run the ibrod binary"),
+    }
 }
 
 /// Assert that a command succeeded (showing both streams if not) and

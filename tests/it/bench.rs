@@ -7,7 +7,6 @@ use ibrod::fluid::gpu::floor::{measure_copy_bandwidth, phase_bytes};
 use ibrod::fluid::gpu::fluid::{FftKind, GpuFluid, PHASES};
 use ibrod::fluid::{FluidBackend, FluidParams, Grid};
 
-use crate::common;
 use crate::common::{ibrod, skip_without_gpu, succeeded};
 
 fn gpu(n: usize) -> GpuFluid {

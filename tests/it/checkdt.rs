@@ -1,6 +1,5 @@
 //! `ibrod check-dt`: trial runs find a bracket of stable and unstable Δt.
 
-use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::scene::Scene;
 use ibrod::studies::checkdt::{search, trial, verdict};
 

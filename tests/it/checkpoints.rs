@@ -2,7 +2,6 @@
 //! checkpoint is refused by resume, naming what differs; a crafted one is
 //! refused before anything it sizes is allocated.
 
-use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::output::checkpoint::{self, Checkpoint};
 use ibrod::scene::Scene;
 use ibrod::session::Session;

@@ -4,7 +4,6 @@
 use std::path::Path;
 use std::process::Command;
 
-use crate::common;
 use crate::common::{ibrod, skip_without_gpu, succeeded};
 
 /// A 16³ ring scene small enough to run in well under a second.

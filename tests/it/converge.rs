@@ -2,11 +2,9 @@
 //! comparison on analytic fields, and a reduced 16³/32³/64³ ladder on the CPU.
 
 use ibrod::fluid::VectorField;
-use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::studies::converge::{Delta, REDUCED_DELTA_WIDTH, l2_common, run_ladder, rung_scene};
 use std::f64::consts::PI;
 
-use crate::common;
 use crate::common::skip_without_gpu;
 
 const L: f64 = 10.0;

@@ -4,7 +4,6 @@
 //! stored energy, and every new scene key refuses bad values by name.
 
 use glam::DVec3;
-use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::run::Schedule;
 use ibrod::scene::Scene;
 use ibrod::session::Session;

@@ -16,7 +16,6 @@ use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
 
-use crate::common;
 use crate::common::{Rng, max_abs};
 
 fn params(n: usize, length: f64) -> FluidParams {

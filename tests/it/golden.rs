@@ -8,8 +8,6 @@
 //! A change that alters these outputs on purpose must say why in its
 //! commit and re-record them (the commands are in tests/golden/README.md).
 
-use crate::common;
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -10,8 +10,7 @@ use ibrod::fluid::gpu::fluid::{FftKind, GpuFluid};
 use ibrod::fluid::{Advection, CpuFluid, FluidParams, Grid, VectorField};
 use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 
-use crate::common;
-use crate::common::{max_vec_diff, ring_scene, Rng, max_abs, skip_without_gpu};
+use crate::common::{Rng, max_abs, max_vec_diff, ring_scene, skip_without_gpu};
 
 fn context() -> GpuContext {
     GpuContext::open(None).unwrap_or_else(|e| {
@@ -74,7 +73,6 @@ fn max_diff(a: &VectorField, b: &VectorField) -> f64 {
         .zip(b.c.iter().flatten())
         .fold(0.0, |m, (x, y)| m.max((x - y).abs()))
 }
-
 
 fn max_vec(a: &[DVec3]) -> f64 {
     a.iter().fold(0.0, |m, x| m.max(x.abs().max_element()))
@@ -344,7 +342,6 @@ fn solve_matches_the_per_mode_formula() {
     assert!(worst < 2e-6, "solve: {worst:.2e}");
 }
 
-
 #[test]
 fn one_step_matches_cpu() {
     if skip_without_gpu() {
@@ -401,8 +398,6 @@ fn one_step_matches_cpu_with(fft: FftKind) {
         "{sa:?} {sb:?}"
     );
 }
-
-
 
 #[test]
 fn bad_requests_are_clear_errors() {

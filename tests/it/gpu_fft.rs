@@ -10,7 +10,6 @@ use ibrod::fluid::gpu::stockham::StockhamFft;
 use rustfft::num_complex::Complex64;
 use std::sync::OnceLock;
 
-use crate::common;
 use crate::common::{rel_err, rel_err_c, skip_without_gpu};
 
 /// Held by every test: the adapter is shared, and on lavapipe's two CPU

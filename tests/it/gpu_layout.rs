@@ -18,7 +18,6 @@ use ibrod::fluid::gpu::fluid::{FftKind, GpuFluid, Tuning};
 use ibrod::fluid::gpu::split::Split;
 use ibrod::fluid::{FluidBackend, FluidParams, Grid, RodCoupling, RodVelocity, VectorField};
 
-use crate::common;
 use crate::common::{Rng, skip_without_gpu};
 
 const N: usize = 32;

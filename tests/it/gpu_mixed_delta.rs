@@ -12,7 +12,6 @@ use ibrod::fluid::gpu::fluid::{FftKind, GpuFluid};
 use ibrod::fluid::{CpuFluid, FluidParams, Grid, VectorField};
 use ibrod::fluid::{FluidBackend, RodCoupling, RodVelocity};
 
-use crate::common;
 use crate::common::{Rng, max_abs, skip_without_gpu};
 
 const N: usize = 32;

@@ -10,7 +10,6 @@ use ibrod::fluid::gpu::vkfft::VkFft;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex64;
 
-use crate::common;
 use crate::common::{Rng, rel_err, rel_err_c, skip_without_gpu};
 
 fn context() -> GpuContext {

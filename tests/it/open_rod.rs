@@ -8,7 +8,6 @@ use ibrod::rod::topology::{self, twist};
 use ibrod::rod::{Helix, Material, Rod, Straight, frame_along};
 use std::f64::consts::PI;
 
-use crate::common;
 use crate::common::Rng;
 
 fn material() -> Material {

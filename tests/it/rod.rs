@@ -10,7 +10,6 @@ use ibrod::rod::topology::{gauss_segment_pair, link, linking_number, min_distanc
 use ibrod::rod::{Material, Rod, TwistedRing};
 use std::f64::consts::PI;
 
-use crate::common;
 use crate::common::Rng;
 
 /// Table 2 of the paper.

@@ -2,7 +2,7 @@
 //! states, the writers' start/resume/write/finish, and the runner's
 //! handling of stops, interrupts and write failures.
 
-use ibrod::fluid::{BackendKind, GpuOptions};
+use ibrod::fluid::BackendKind;
 use ibrod::output::Diagnostics;
 use ibrod::output::diagnostics::{DiagnosticsCsv, RodRow};
 use ibrod::run::checks::{self, Check, Look, Verdict};

@@ -11,8 +11,7 @@ use ibrod::run::Schedule;
 use ibrod::scene::Scene;
 use ibrod::session::Session;
 
-use crate::common;
-use crate::common::{ibrod, skip_without_gpu, succeeded};
+use crate::common::{ibrod, succeeded};
 
 fn builtin(name: &str) -> Scene {
     Scene::load(name).unwrap().1

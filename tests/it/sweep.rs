@@ -2,14 +2,12 @@
 //! curves, and Michell's stability boundary on a 32³ grid.
 
 use glam::DVec3;
-use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::scene::Scene;
 use ibrod::studies::sweep::{
     Axis, CIRCLE_TOLERANCE, Param, Plan, State, circle_deviation, classify, contact_regions,
     michell_unstable,
 };
 use std::f64::consts::TAU;
-use std::sync::atomic::AtomicBool;
 
 use crate::common;
 

@@ -14,7 +14,6 @@
 //!   coiling ring meet is set by the shape, so by the perturbation's phase
 //!   (VALIDATION.md, Figure 9).
 
-use ibrod::fluid::{BackendKind, GpuOptions};
 use ibrod::rod::contact::{Strand, min_segment_distance};
 use ibrod::run::Schedule;
 use ibrod::run::checks::SegmentPassage;

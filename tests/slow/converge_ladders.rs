@@ -2,15 +2,7 @@
 //! ladder, earlier comparison times against ladders that end there, and
 //! why a one-time difference on a coarser grid is no error.
 
-use ibrod::fluid::VectorField;
-use ibrod::fluid::{BackendKind, GpuOptions};
-use ibrod::studies::converge::{Delta, REDUCED_DELTA_WIDTH, l2_common, run_ladder, rung_scene};
-use std::f64::consts::PI;
-
-use crate::common;
-use crate::common::skip_without_gpu;
-
-const L: f64 = 10.0;
+use ibrod::studies::converge::{Delta, REDUCED_DELTA_WIDTH, run_ladder};
 
 /// The reduced ladder 16³/32³/64³ (n_r 50/100/200, Δt 0.02/0.01/0.005) with
 /// the δ width fixed physically at h₃₂ = 0.3125 (c/h = 1/2, 1, 2).

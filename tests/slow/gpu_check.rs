@@ -2,8 +2,6 @@
 //! at toy sizes on whatever adapter exists (lavapipe in CI), so everything
 //! but the hardware's numbers is proven before a GPU machine is at hand.
 
-use crate::common;
-
 use std::path::Path;
 use std::process::Command;
 

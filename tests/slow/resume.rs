@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common;
 use crate::common::ibrod;
 
 const STEPS: u64 = 2000;
