@@ -9,9 +9,8 @@
 use crate::fluid::Precision;
 use crate::fluid::delta::KernelShape;
 use crate::fluid::{Advection, Grid};
-use crate::rod::drive::{Clamp, Drive};
-use crate::rod::{Helix, Material, Rod, Straight, TwistedRing, frame_along};
-use glam::DVec3;
+use crate::rod::Rod;
+use crate::rod::drive::Drive;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::io::Read;
@@ -19,9 +18,13 @@ use std::path::Path;
 
 mod checks;
 mod parse;
-mod rod_file;
+mod rod;
 mod text;
 
+pub use rod::{
+    ClampAt, ClampSpec, FileSpec, HelixSpec, Intrinsic, RingSpec, RodData, RodEnd, RodSpec, Shape,
+    ShapeSpec, StraightSpec,
+};
 pub use text::num;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -68,248 +71,6 @@ pub struct Time {
     pub dt: f64,
     /// Simulated end time, s.
     pub end: f64,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Shape {
-    /// The paper's closed twisted ring (13)-(22).
-    #[serde(rename = "twisted-ring")]
-    TwistedRing,
-    /// An open straight rod.
-    #[serde(rename = "straight")]
-    Straight,
-    /// An open helix, stress-free by default.
-    #[serde(rename = "helix")]
-    Helix,
-    /// Points (and optionally triads) from a CSV in the rod snapshot format.
-    #[serde(rename = "file")]
-    File,
-}
-
-impl Shape {
-    pub const NAMES: &'static str = "\"twisted-ring\", \"straight\", \"helix\" or \"file\"";
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Shape::TwistedRing => "twisted-ring",
-            Shape::Straight => "straight",
-            Shape::Helix => "helix",
-            Shape::File => "file",
-        }
-    }
-}
-
-/// One `[[rod]]` table. Keys that belong to other shapes are `None`; the
-/// order of the fields keeps a twisted ring's record (run.json, the
-/// checkpoint's scene hash) what it was before open rods existed.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RodSpec {
-    pub shape: Shape,
-    /// Twisted ring: the unstressed radius r0; helix: its radius. cm.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub radius: Option<f64>,
-    /// Number of rod points l (n_r in the paper). For a file rod, the
-    /// number of rows (filled in when the file is read).
-    pub points: usize,
-    /// Twisted ring: the intrinsic twist p, whole turns of D¹ about the
-    /// ring. Straight rod: the initial twist, turns over its length.
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "text::serialize_turns"
-    )]
-    pub twists: Option<f64>,
-    /// ε of (21)-(22) (twisted ring).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub perturbation: Option<f64>,
-    /// θ₀ of ε sin(s/r0 − θ₀), rad (twisted ring; 0, the paper's, when absent).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub perturbation_phase: Option<f64>,
-    /// k of ε sin(k s/r0 − θ₀) (twisted ring; 1, the paper's, when absent).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub perturbation_mode: Option<usize>,
-    /// A of the out-of-plane lift A sin(k_b s/r0), cm (twisted ring; 0,
-    /// the paper's, when absent).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bend_perturbation: Option<f64>,
-    /// k_b of the lift (twisted ring; 2 when absent).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bend_perturbation_mode: Option<usize>,
-    /// a = a1 = a2, dyne·cm².
-    pub bend_modulus: f64,
-    /// a3, dyne·cm².
-    pub twist_modulus: f64,
-    /// b1 = b2, dyne.
-    pub shear_modulus: f64,
-    /// b3, dyne.
-    pub stretch_modulus: f64,
-    /// Centre (the centroid of an open shape), cm. Default: the box centre.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub center: Option<[f64; 3]>,
-    /// Physical width c of δ_c (36), cm. Default: h.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub delta_width: Option<f64>,
-    /// Unique name; default "rod0", "rod1", … in file order.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub name: Option<String>,
-    /// Intrinsic curvatures κ1, κ2, 1/cm. Default 0 (a helix: its own).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub intrinsic_curvature: Option<[f64; 2]>,
-    /// Intrinsic twist τ, rad/cm. Default 0 (a helix: its own).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub intrinsic_twist: Option<f64>,
-    /// Straight rod: contour length, cm.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub length: Option<f64>,
-    /// Straight rod: its direction. Default x.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub direction: Option<[f64; 3]>,
-    /// Helix: cm per turn; negative = left-handed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pitch: Option<f64>,
-    /// Helix: number of turns.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub turns: Option<f64>,
-    /// Helix: its axis. Default z.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub axis: Option<[f64; 3]>,
-    /// File rod: the CSV, relative to the scene file.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub path: Option<String>,
-    /// File rod: whether the last point joins the first.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub closed: Option<bool>,
-    /// File rod: the polygon's length, cm (filled in when the file is read,
-    /// so a resumed run rebuilds Δs without the file).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub contour_length: Option<f64>,
-    /// File rod: the rows read (not recorded: run.json and checkpoints keep
-    /// the path, the count and the length).
-    #[serde(skip)]
-    pub data: Option<std::sync::Arc<RodData>>,
-    /// Clamps and motors (`[[rod.clamp]]` tables).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub clamp: Vec<ClampSpec>,
-    /// Force per unit length on the rod, dyne/cm.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub body_force: Option<[f64; 3]>,
-}
-
-/// Which point a clamp holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum ClampAt {
-    /// A point index, 0-based.
-    Index(usize),
-    End(RodEnd),
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RodEnd {
-    Start,
-    End,
-}
-
-/// One `[[rod.clamp]]` table: a point held by springs; a motor when `spin`
-/// is set.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ClampSpec {
-    pub at: ClampAt,
-    /// k_x, dyne/cm.
-    pub stiffness: f64,
-    /// k_θ, dyne·cm/rad; default 0 (a hinge: position only).
-    #[serde(default)]
-    pub rotational_stiffness: f64,
-    /// rad/s about the target D³; default 0.
-    #[serde(default)]
-    pub spin: f64,
-}
-
-impl ClampSpec {
-    /// The point index on a rod of `points` points (may be out of range:
-    /// validation refuses that).
-    pub fn point(&self, points: usize) -> usize {
-        match self.at {
-            ClampAt::Index(i) => i,
-            ClampAt::End(RodEnd::Start) => 0,
-            ClampAt::End(RodEnd::End) => points.saturating_sub(1),
-        }
-    }
-}
-
-/// Points and (optionally) triads read for a `shape = "file"` rod.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RodData {
-    pub x: Vec<DVec3>,
-    pub triad: Option<Vec<glam::DMat3>>,
-}
-
-impl RodSpec {
-    /// Whether segment l−1 → 0 exists.
-    pub fn is_closed(&self) -> bool {
-        match self.shape {
-            Shape::TwistedRing => true,
-            Shape::Straight | Shape::Helix => false,
-            Shape::File => self.closed.unwrap_or(false),
-        }
-    }
-
-    /// Number of segments.
-    pub fn segments(&self) -> usize {
-        if self.is_closed() {
-            self.points
-        } else {
-            self.points.saturating_sub(1)
-        }
-    }
-
-    /// The unstressed Δs (NaN where the inputs are invalid), as the built
-    /// rod will have it.
-    pub fn ds(&self) -> f64 {
-        let nan = f64::NAN;
-        let segs = self.segments() as f64;
-        match self.shape {
-            Shape::TwistedRing => 2.0 * std::f64::consts::PI * self.radius.unwrap_or(nan) / segs,
-            Shape::Straight => self.length.unwrap_or(nan) / segs,
-            Shape::Helix => {
-                let (r, pitch, turns) = (
-                    self.radius.unwrap_or(nan),
-                    self.pitch.unwrap_or(nan),
-                    self.turns.unwrap_or(nan),
-                );
-                let phi = 2.0 * std::f64::consts::PI * turns / segs;
-                (2.0 * r * (0.5 * phi).sin()).hypot(pitch * turns / segs)
-            }
-            Shape::File => self.contour_length.unwrap_or(nan) / segs,
-        }
-    }
-
-    /// A length that bounds the shape's extent in every direction (its
-    /// diameter), for the box-fit check; NaN when unknown.
-    pub fn extent(&self) -> f64 {
-        let nan = f64::NAN;
-        match self.shape {
-            Shape::TwistedRing => 2.0 * self.radius.unwrap_or(nan),
-            Shape::Straight => self.length.unwrap_or(nan),
-            Shape::Helix => {
-                let h = (self.pitch.unwrap_or(nan) * self.turns.unwrap_or(nan)).abs();
-                (2.0 * self.radius.unwrap_or(nan)).hypot(h)
-            }
-            Shape::File => match &self.data {
-                Some(d) => {
-                    let (lo, hi) = d.x.iter().fold(
-                        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-                    );
-                    (hi - lo).length()
-                }
-                None => nan,
-            },
-        }
-    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -505,23 +266,16 @@ impl Scene {
         let mut problems = std::mem::take(&mut parsed.problems);
         for (i, r) in parsed.scene.rod.iter_mut().enumerate() {
             let key = format!("rod[{i}].path");
-            let (Shape::File, Some(path)) = (r.shape, r.path.clone()) else {
+            let ShapeSpec::File(f) = &mut r.shape else {
                 continue;
             };
             if parsed.broken.contains(&key) {
                 continue;
             }
-            match rod_file::read(&base.join(&path), r.is_closed()) {
-                Ok(d) => {
-                    let l = d.x.len();
-                    let segs = if r.is_closed() { l } else { l - 1 };
-                    r.points = l;
-                    r.contour_length =
-                        Some((0..segs).map(|k| d.x[k].distance(d.x[(k + 1) % l])).sum());
-                    r.data = Some(std::sync::Arc::new(d));
-                }
+            match f.load(base) {
+                Ok(points) => r.points = points,
                 Err(why) => {
-                    problems.push(format!("{key} = \"{}\": {why}", text::echo(&path, 120)));
+                    problems.push(format!("{key} = \"{}\": {why}", text::echo(&f.path, 120)));
                     parsed.broken.insert(key);
                 }
             }
@@ -673,85 +427,8 @@ impl Scene {
     pub fn build_rod(&self, i: usize) -> RodSetup {
         let s = self.resolved();
         let r = &s.rod[i];
-        let m = Material::isotropic(
-            r.bend_modulus,
-            r.twist_modulus,
-            r.shear_modulus,
-            r.stretch_modulus,
-        );
-        let center = DVec3::from_array(r.center.expect("resolved"));
-        let mut rod = match r.shape {
-            Shape::TwistedRing => TwistedRing {
-                radius: r.radius.expect("valid"),
-                points: r.points,
-                twists: r.twists.unwrap_or(0.0) as i32,
-                perturbation: r.perturbation.unwrap_or(0.0),
-                perturbation_phase: r.perturbation_phase.unwrap_or(0.0),
-                perturbation_mode: r.perturbation_mode.unwrap_or(1),
-                bend_perturbation: r.bend_perturbation.unwrap_or(0.0),
-                bend_mode: r.bend_perturbation_mode.unwrap_or(2),
-                center,
-            }
-            .build(m),
-            Shape::Straight => Straight {
-                length: r.length.expect("valid"),
-                points: r.points,
-                direction: DVec3::from_array(r.direction.unwrap_or([1.0, 0.0, 0.0])),
-                twists: r.twists.unwrap_or(0.0),
-                center,
-            }
-            .build(m),
-            Shape::Helix => Helix {
-                radius: r.radius.expect("valid"),
-                pitch: r.pitch.expect("valid"),
-                turns: r.turns.expect("valid"),
-                points: r.points,
-                axis: DVec3::from_array(r.axis.unwrap_or([0.0, 0.0, 1.0])),
-                center,
-            }
-            .build(m),
-            Shape::File => {
-                let closed = r.is_closed();
-                let (x, triad) = match &r.data {
-                    Some(d) => {
-                        let x = d.x.clone();
-                        let triad = d.triad.clone().unwrap_or_else(|| frame_along(&x, closed));
-                        (x, triad)
-                    }
-                    None => (Vec::new(), Vec::new()),
-                };
-                Rod {
-                    x,
-                    triad,
-                    ds: r.ds(),
-                    material: m,
-                    closed,
-                    intrinsic: DVec3::ZERO,
-                }
-            }
-        };
-        // Given strains replace a shape's own (a helix's stress-free ones).
-        if r.intrinsic_curvature.is_some() || r.intrinsic_twist.is_some() {
-            let [k1, k2] = r.intrinsic_curvature.unwrap_or_default();
-            rod.intrinsic = DVec3::new(k1, k2, r.intrinsic_twist.unwrap_or(0.0));
-        }
-        let drive = (!r.clamp.is_empty() || r.body_force.is_some()).then(|| Drive {
-            clamps: r
-                .clamp
-                .iter()
-                .filter(|_| !rod.x.is_empty())
-                .map(|c| {
-                    Clamp::holding(
-                        &rod,
-                        c.point(rod.points()),
-                        c.stiffness,
-                        c.rotational_stiffness,
-                        c.spin,
-                    )
-                })
-                .collect(),
-            body_force: DVec3::from_array(r.body_force.unwrap_or_default()),
-        });
+        let rod = r.build();
+        let drive = r.drive(&rod);
         RodSetup {
             name: r.name.clone().expect("resolved"),
             rod,

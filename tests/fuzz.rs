@@ -407,7 +407,7 @@ fn check_accepted(s: &Scene) -> Result<(), String> {
         // The ring is planar (Wr = 0) so Lk = Tw = twists exactly when
         // no segment aliases; no accepted case of 2 × 20 000 came near 1e-6.
         let lk = ibrod::rod::topology::link(&rod);
-        let twists = r.twists.unwrap_or(0.0);
+        let twists = r.twists().unwrap_or(0.0);
         let ring = r.shape == ibrod::scene::Shape::TwistedRing;
         if ring && (lk - twists).abs() > 1e-6 {
             return Err(format!("initial Lk = {lk}, twists = {twists}"));

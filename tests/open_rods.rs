@@ -62,7 +62,7 @@ fn twist_relaxes_at_the_rate_of_the_rods_own_steady_mobility() {
     scene.domain.length = 4.0;
     scene.domain.cells = 16;
     scene.fluid.density = 0.01;
-    scene.rod[0].length = Some(2.0);
+    scene.rod[0].straight_mut().unwrap().length = 2.0;
     scene.rod[0].points = 17;
     scene.time.end = 1.0;
     let (kind, gpu) = cpu();
@@ -81,7 +81,7 @@ fn twist_relaxes_at_the_rate_of_the_rods_own_steady_mobility() {
     };
     let m = rotational_mobility(&setup).unwrap();
     let times: Vec<f64> = decay.samples.iter().skip(1).map(|s| s.0).collect();
-    let model = twist_model(&m, r.twist_modulus, r.ds(), r.twists.unwrap(), &times);
+    let model = twist_model(&m, r.twist_modulus, r.ds(), r.twists().unwrap(), &times);
     let model_rate = fit_rate(&model, decay.t_from, decay.t_to);
     let ratio = decay.rate / model_rate;
     // Measured run/model = 0.987 (rates 0.3900 and 0.3953 s⁻¹ over
@@ -97,9 +97,9 @@ fn curl_closes_to_its_intrinsic_radius() {
     scene.domain.length = 4.0;
     scene.domain.cells = 16;
     let r = &mut scene.rod[0];
-    r.length = Some(2.0);
+    r.straight_mut().unwrap().length = 2.0;
     r.points = 17;
-    r.intrinsic_curvature = Some([0.0, 2.0]);
+    r.intrinsic_mut().unwrap().curvature = Some([0.0, 2.0]);
     // 4× stiffer: 4× sooner again.
     r.bend_modulus = 4.0;
     let (kind, gpu) = cpu();

@@ -82,7 +82,7 @@ fn at_half_a_cell_the_rings_motion_depends_on_where_it_sits() {
     let cpu = (BackendKind::Cpu, GpuOptions::default());
     let writhe_at_end = |width: Option<f64>, seed: Option<f64>, v: Variant| {
         let mut s = converge::rung_scene(32, 20.0, width).unwrap();
-        s.rod[0].bend_perturbation = seed;
+        s.rod[0].ring_mut().unwrap().bend_perturbation = seed;
         let (row, _) = run_rung_at(&v.apply(&s), cpu.0, &cpu.1, &[]).unwrap();
         row.motion.last().unwrap().writhe
     };

@@ -288,9 +288,9 @@ fn arrays_of_the_wrong_length_are_refused() {
 /// Lk of the initial ring built from a scene (skipping validation).
 fn initial_link(twists: i32, points: usize, perturbation: f64) -> f64 {
     let mut s = Scene::from_toml(&quick(), "q").unwrap();
-    s.rod[0].twists = Some(f64::from(twists));
+    s.rod[0].ring_mut().unwrap().twists = f64::from(twists);
     s.rod[0].points = points;
-    s.rod[0].perturbation = Some(perturbation);
+    s.rod[0].ring_mut().unwrap().perturbation = perturbation;
     ibrod::rod::topology::link(&s.build_rod(0).rod)
 }
 
@@ -560,7 +560,7 @@ fn advection_is_read_and_bad_values_named() {
 fn fig9_crossing_is_fig9_with_the_perturbation_turned_by_a_quarter_pi() {
     let (_, mut want) = Scene::load("fig9").unwrap();
     let (_, got) = Scene::load("fig9-crossing").unwrap();
-    want.rod[0].perturbation_phase = Some(std::f64::consts::FRAC_PI_4);
+    want.rod[0].ring_mut().unwrap().perturbation_phase = Some(std::f64::consts::FRAC_PI_4);
     want.name = got.name.clone();
     assert_eq!(got.resolved(), want.resolved());
 }
@@ -572,7 +572,7 @@ fn perturbation_phase_is_read_and_bad_values_named() {
     let q = quick();
     let text = with(&q, "perturbation", "0.1\nperturbation_phase = 0.5");
     let s = Scene::from_toml(&text, "phase.toml").unwrap();
-    assert_eq!(s.rod[0].perturbation_phase, Some(0.5));
+    assert_eq!(s.rod[0].ring().unwrap().perturbation_phase, Some(0.5));
     let json = serde_json::to_string(&s).unwrap();
     assert!(json.contains("\"perturbation_phase\":0.5"), "{json}");
     for (value, says) in [("nan", "finite angle"), ("\"a\"", "must be a number")] {
@@ -600,9 +600,9 @@ fn the_perturbation_wavenumber_and_the_lift_are_read_and_bad_values_named() {
         "0.1\nperturbation_mode = 2\nbend_perturbation = 0.01\nbend_perturbation_mode = 3",
     );
     let s = Scene::from_toml(&text, "seed.toml").unwrap();
-    assert_eq!(s.rod[0].perturbation_mode, Some(2));
-    assert_eq!(s.rod[0].bend_perturbation, Some(0.01));
-    assert_eq!(s.rod[0].bend_perturbation_mode, Some(3));
+    assert_eq!(s.rod[0].ring().unwrap().perturbation_mode, Some(2));
+    assert_eq!(s.rod[0].bend_perturbation(), Some(0.01));
+    assert_eq!(s.rod[0].ring().unwrap().bend_perturbation_mode, Some(3));
     let json = serde_json::to_string(&s).unwrap();
     assert!(json.contains("\"bend_perturbation\":0.01"), "{json}");
     let plain = serde_json::to_string(&Scene::from_toml(&q, "quick").unwrap()).unwrap();

@@ -281,7 +281,7 @@ fn file_rods_read_points_and_triads_relative_to_the_scene() {
     assert_eq!(s.rod[0].points, 20);
     let r = s.build_rod(0).rod;
     assert!(!r.closed);
-    assert!((r.ds * 19.0 - s.rod[0].contour_length.unwrap()).abs() < 1e-12);
+    assert!((r.ds * 19.0 - s.rod[0].file().unwrap().contour_length.unwrap()).abs() < 1e-12);
     // A snapshot written by a run reads back with its triads, bit for bit.
     let snap = dir.path().join("snap.csv");
     ibrod::output::rod::write_rod_csv(&snap, &r).unwrap();

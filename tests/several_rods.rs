@@ -201,7 +201,7 @@ fn gpu_matches_cpu_on_a_helix_and_a_ring() {
     scene.rod[0].delta_width = Some(2.0 * scene.grid().h());
     scene.rod[0].center = Some([5.0, 5.0, 2.5]);
     // The helix is stress-free; give it a kick through its strains.
-    scene.rod[0].intrinsic_twist = Some(1.0);
+    scene.rod[0].intrinsic_mut().unwrap().twist = Some(1.0);
     let mut ring = ring;
     ring.center = Some([5.0, 5.0, 7.0]);
     scene.rod.push(ring);

@@ -104,12 +104,12 @@ fn plans_take_one_or_two_axes_and_check_every_case() {
     );
     let (_, row, col, s) = &cases[3];
     assert_eq!((*row, *col), (1, 1));
-    assert_eq!(s.rod[0].twists, Some(3.0));
+    assert_eq!(s.rod[0].twists(), Some(3.0));
     assert!((s.rod[0].twist_modulus - 1.5 * s.rod[0].bend_modulus).abs() < 1e-15);
     assert_eq!(s.time.end, 1.0);
     // Everything else is the base scene's.
     assert_eq!(s.domain, quick.domain);
-    assert_eq!(s.rod[0].perturbation, quick.rod[0].perturbation);
+    assert_eq!(s.rod[0].perturbation(), quick.rod[0].perturbation());
 
     // One axis is one row of columns.
     let plan = Plan::new("quick", quick.clone(), vec![r("1,2")], None).unwrap();
@@ -130,7 +130,7 @@ fn plans_take_one_or_two_axes_and_check_every_case() {
 
     // A case the scene rules reject is named before anything runs.
     let mut bad = quick.clone();
-    bad.rod[0].radius = Some(4.9);
+    bad.rod[0].ring_mut().unwrap().radius = 4.9;
     let e = Plan::new("quick", bad, vec![p("1")], None)
         .err()
         .unwrap()

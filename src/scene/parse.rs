@@ -8,8 +8,9 @@
 //! value checks that depend on it stay quiet instead of reporting a
 //! placeholder.
 
+use super::rod::{CLAMP_KEYS, KEYS as ROD_KEYS};
 use super::text::{ECHO_CHARS, LineIndex, echo, edit_distance, snippet};
-use super::{Domain, Fluid, Output, RodSpec, Scene, Shape, Time};
+use super::{Domain, Fluid, Output, RodSpec, Scene, Time};
 use crate::fluid::Advection;
 use crate::fluid::delta::KernelShape;
 use std::collections::HashSet;
@@ -28,19 +29,19 @@ pub(super) struct Parsed {
 }
 
 /// A key, where it is written, and its value.
-type Entry<'a, 'i> = (&'a str, Range<usize>, &'a Spanned<DeValue<'i>>);
+pub(super) type Entry<'a, 'i> = (&'a str, Range<usize>, &'a Spanned<DeValue<'i>>);
 
 /// One table of the file: its dotted path and its entries.
-struct Tab<'a, 'i> {
-    path: String,
-    entries: Vec<Entry<'a, 'i>>,
+pub(super) struct Tab<'a, 'i> {
+    pub path: String,
+    pub entries: Vec<Entry<'a, 'i>>,
 }
 
-struct Walker<'t> {
+pub(super) struct Walker<'t> {
     text: &'t str,
     lines: LineIndex<'t>,
-    problems: Vec<String>,
-    broken: HashSet<String>,
+    pub problems: Vec<String>,
+    pub broken: HashSet<String>,
     /// With syntax errors some keys may be on the lines the parser skipped,
     /// so "missing" would be misleading: those keys are only marked broken.
     quiet_missing: bool,
@@ -49,7 +50,7 @@ struct Walker<'t> {
     bad_lines: HashSet<usize>,
     /// `rod "name": ` for each rod table (by path) whose name could be read,
     /// so every message about a named rod names it.
-    rod_names: std::collections::HashMap<String, String>,
+    pub rod_names: std::collections::HashMap<String, String>,
 }
 
 const ROOT_KEYS: &[(&str, &str)] = &[
@@ -77,109 +78,6 @@ const FLUID_KEYS: &[(&str, &str)] = &[
     ),
 ];
 const TIME_KEYS: &[(&str, &str)] = &[("dt", "Δt, s"), ("end", "the simulated end time, s")];
-const ROD_KEYS: &[(&str, &str)] = &[
-    (
-        "shape",
-        "\"twisted-ring\", \"straight\", \"helix\" or \"file\"",
-    ),
-    ("name", "a unique name in quotes"),
-    ("radius", "the radius, cm"),
-    ("points", "the number of rod points"),
-    (
-        "twists",
-        "turns of D¹ about the rod (whole turns about a twisted ring)",
-    ),
-    ("perturbation", "ε of (21)-(22)"),
-    (
-        "perturbation_phase",
-        "θ₀ in ε sin(k s/r0 − θ₀), rad: where the perturbation peaks (default 0)",
-    ),
-    (
-        "perturbation_mode",
-        "k in ε sin(k s/r0 − θ₀): the perturbation's wavenumber around the ring (default 1, the paper's)",
-    ),
-    (
-        "bend_perturbation",
-        "A, cm: lifts the ring out of its plane by A sin(k_b s/r0) (default 0, the paper's)",
-    ),
-    (
-        "bend_perturbation_mode",
-        "k_b of the lift A sin(k_b s/r0) (default 2, the figure-eight writhing mode)",
-    ),
-    ("bend_modulus", "a, dyne·cm²"),
-    ("twist_modulus", "a3, dyne·cm²"),
-    ("shear_modulus", "b1 = b2, dyne"),
-    ("stretch_modulus", "b3, dyne"),
-    ("center", "[x, y, z] in cm"),
-    ("delta_width", "the δ width c, cm"),
-    ("intrinsic_curvature", "[κ1, κ2] in 1/cm"),
-    ("intrinsic_twist", "τ in rad/cm"),
-    ("length", "the contour length, cm"),
-    ("direction", "[x, y, z], the rod's direction"),
-    ("pitch", "cm per turn, negative for left-handed"),
-    ("turns", "the number of turns"),
-    ("axis", "[x, y, z], the helix axis"),
-    ("path", "a CSV file of points, relative to the scene file"),
-    ("closed", "true or false"),
-    ("clamp", "[[rod.clamp]] tables"),
-    ("body_force", "[fx, fy, fz] in dyne per cm of rod"),
-];
-
-const CLAMP_KEYS: &[(&str, &str)] = &[
-    ("at", "\"start\", \"end\" or a point index"),
-    ("stiffness", "k_x, dyne/cm"),
-    ("rotational_stiffness", "k_θ, dyne·cm per rad"),
-    ("spin", "rad/s about the clamped D³"),
-];
-
-/// Keys every shape takes.
-const COMMON_ROD_KEYS: &[&str] = &[
-    "shape",
-    "name",
-    "bend_modulus",
-    "twist_modulus",
-    "shear_modulus",
-    "stretch_modulus",
-    "center",
-    "delta_width",
-    "clamp",
-    "body_force",
-];
-
-/// Keys of one shape beyond the common ones.
-fn shape_keys(shape: Shape) -> &'static [&'static str] {
-    match shape {
-        Shape::TwistedRing => &[
-            "radius",
-            "points",
-            "twists",
-            "perturbation",
-            "perturbation_phase",
-            "perturbation_mode",
-            "bend_perturbation",
-            "bend_perturbation_mode",
-        ],
-        Shape::Straight => &[
-            "points",
-            "length",
-            "direction",
-            "twists",
-            "intrinsic_curvature",
-            "intrinsic_twist",
-        ],
-        Shape::Helix => &[
-            "points",
-            "radius",
-            "pitch",
-            "turns",
-            "axis",
-            "intrinsic_curvature",
-            "intrinsic_twist",
-        ],
-        Shape::File => &["path", "closed", "intrinsic_curvature", "intrinsic_twist"],
-    }
-}
-
 const OUTPUT_KEYS: &[(&str, &str)] = &[
     ("diagnostics_every", "steps between diagnostics rows"),
     ("rod_every", "steps between rod snapshots"),
@@ -260,7 +158,7 @@ fn join(path: &str, key: &str) -> String {
 
 impl<'t> Walker<'t> {
     /// The entries of `table`, after reporting every key not in `known`.
-    fn tab<'a, 'i>(
+    pub(super) fn tab<'a, 'i>(
         &mut self,
         path: String,
         table: &'a DeTable<'i>,
@@ -301,21 +199,21 @@ impl<'t> Walker<'t> {
     }
 
     /// `rod "name": ` inside a named rod's table, else nothing.
-    fn who(&self, path: &str) -> String {
+    pub(super) fn who(&self, path: &str) -> String {
         self.rod_names.get(path).cloned().unwrap_or_default()
     }
 
-    fn at(&self, span: Range<usize>) -> String {
+    pub(super) fn at(&self, span: Range<usize>) -> String {
         let (line, col) = self.lines.line_col(span.start);
         format!("line {line}, column {col}")
     }
 
     /// What the user wrote for a value, safe to print.
-    fn shown(&self, span: Range<usize>) -> String {
+    pub(super) fn shown(&self, span: Range<usize>) -> String {
         echo(self.text.get(span).unwrap_or("?").trim(), ECHO_CHARS)
     }
 
-    fn lookup<'a, 'i>(
+    pub(super) fn lookup<'a, 'i>(
         &mut self,
         t: &Tab<'a, 'i>,
         key: &str,
@@ -364,7 +262,7 @@ impl<'t> Walker<'t> {
     }
 
     /// Read `key` with `conv`; on a problem record it and mark the key broken.
-    fn get<T>(
+    pub(super) fn get<T>(
         &mut self,
         t: &Tab,
         key: &str,
@@ -388,11 +286,11 @@ impl<'t> Walker<'t> {
         }
     }
 
-    fn f64(&mut self, t: &Tab, key: &str) -> f64 {
+    pub(super) fn f64(&mut self, t: &Tab, key: &str) -> f64 {
         self.get(t, key, true, as_f64).unwrap_or(f64::NAN)
     }
 
-    fn usize(&mut self, t: &Tab, key: &str, required: bool) -> Option<usize> {
+    pub(super) fn usize(&mut self, t: &Tab, key: &str, required: bool) -> Option<usize> {
         self.get(t, key, required, |v| {
             as_int(v, 0, i128::from(u32::MAX), "a whole number ≥ 0").map(|i| i as usize)
         })
@@ -573,7 +471,7 @@ impl<'t> Walker<'t> {
                     self.broken.insert(join(&path, k));
                 }
                 // Still counted, so "2 rods given" stays true.
-                rods.push(placeholder_rod());
+                rods.push(RodSpec::placeholder());
                 continue;
             };
             if let Some(DeValue::String(n)) = t.get("name").map(|v| v.get_ref()) {
@@ -581,189 +479,9 @@ impl<'t> Walker<'t> {
                     .insert(path.clone(), format!("rod \"{}\": ", echo(n, 40)));
             }
             let t = self.tab(path, t, ROD_KEYS);
-            rods.push(self.rod(&t));
+            rods.push(RodSpec::read(self, &t));
         }
         rods
-    }
-
-    fn rod(&mut self, t: &Tab) -> RodSpec {
-        let shape = self.get(t, "shape", true, |v| match v {
-            DeValue::String(s) => match s.as_ref() {
-                "twisted-ring" => Ok(Shape::TwistedRing),
-                "straight" => Ok(Shape::Straight),
-                "helix" => Ok(Shape::Helix),
-                "file" => Ok(Shape::File),
-                _ => Err(format!("unknown shape; the shapes are {}", Shape::NAMES)),
-            },
-            other => Err(format!(
-                "must be one of {} in quotes, not {}",
-                Shape::NAMES,
-                article(other.type_str())
-            )),
-        });
-        // Keys of other shapes are refused by name; with the shape unreadable
-        // every rod key is read and nothing is refused.
-        if let Some(shape) = shape {
-            let own = shape_keys(shape);
-            for (key, at, _) in &t.entries {
-                if COMMON_ROD_KEYS.contains(key) || own.contains(key) {
-                    continue;
-                }
-                let full = join(&t.path, key);
-                let mut keys: Vec<&str> = COMMON_ROD_KEYS.to_vec();
-                keys.extend(own);
-                self.problems.push(format!(
-                    "{}{full}: not a key of shape = \"{}\" ({}); its keys are {}",
-                    self.who(&t.path),
-                    shape.as_str(),
-                    self.at(at.clone()),
-                    keys.join(", ")
-                ));
-                self.broken.insert(full);
-            }
-        }
-        let needs = |k: &str| shape.is_some_and(|s| shape_keys(s).contains(&k));
-        let shape = shape.unwrap_or(Shape::TwistedRing);
-        let is = |s: Shape| shape == s;
-        let opt_f64 = |w: &mut Self, key: &str, required: bool| w.get(t, key, required, as_f64);
-        let vec3 = |w: &mut Self, key: &str, what: &'static str| {
-            w.get(t, key, false, |v| {
-                let a = as_array(v, 3, what)?;
-                let mut c = [0.0; 3];
-                for (ci, e) in c.iter_mut().zip(a) {
-                    *ci = as_f64(e).map_err(|w| format!("each of [x, y, z] {w}"))?;
-                }
-                Ok(c)
-            })
-        };
-        let twists = if is(Shape::TwistedRing) {
-            self.get(t, "twists", needs("twists"), |v| {
-                as_int(
-                    v,
-                    i128::from(i32::MIN),
-                    i128::from(i32::MAX),
-                    "a whole number of turns",
-                )
-                .map(|i| i as f64)
-            })
-        } else {
-            opt_f64(self, "twists", false)
-        };
-        let ring = is(Shape::TwistedRing);
-        RodSpec {
-            shape,
-            radius: opt_f64(self, "radius", needs("radius")),
-            points: self.usize(t, "points", needs("points")).unwrap_or(0),
-            twists: twists.or(ring.then_some(0.0)),
-            perturbation: opt_f64(self, "perturbation", needs("perturbation"))
-                .or(ring.then_some(f64::NAN)),
-            perturbation_phase: opt_f64(self, "perturbation_phase", false),
-            perturbation_mode: self.usize(t, "perturbation_mode", false),
-            bend_perturbation: opt_f64(self, "bend_perturbation", false),
-            bend_perturbation_mode: self.usize(t, "bend_perturbation_mode", false),
-            bend_modulus: self.f64(t, "bend_modulus"),
-            twist_modulus: self.f64(t, "twist_modulus"),
-            shear_modulus: self.f64(t, "shear_modulus"),
-            stretch_modulus: self.f64(t, "stretch_modulus"),
-            center: vec3(self, "center", "[x, y, z] in cm"),
-            delta_width: opt_f64(self, "delta_width", false),
-            name: self.get(t, "name", false, |v| match v {
-                DeValue::String(s) => Ok(s.to_string()),
-                other => Err(format!(
-                    "must be a name in quotes, not {}",
-                    article(other.type_str())
-                )),
-            }),
-            intrinsic_curvature: self.get(t, "intrinsic_curvature", false, |v| {
-                let a = as_array(v, 2, "[κ1, κ2] in 1/cm")?;
-                let mut c = [0.0; 2];
-                for (ci, e) in c.iter_mut().zip(a) {
-                    *ci = as_f64(e).map_err(|w| format!("each of [κ1, κ2] {w}"))?;
-                }
-                Ok(c)
-            }),
-            intrinsic_twist: opt_f64(self, "intrinsic_twist", false),
-            length: opt_f64(self, "length", needs("length")),
-            direction: vec3(self, "direction", "[x, y, z], the rod's direction"),
-            pitch: opt_f64(self, "pitch", needs("pitch")),
-            turns: opt_f64(self, "turns", needs("turns")),
-            axis: vec3(self, "axis", "[x, y, z], the helix axis"),
-            path: self.get(t, "path", needs("path"), |v| match v {
-                DeValue::String(s) => Ok(s.to_string()),
-                other => Err(format!(
-                    "must be a file path in quotes, not {}",
-                    article(other.type_str())
-                )),
-            }),
-            closed: self.get(t, "closed", false, |v| match v {
-                DeValue::Boolean(b) => Ok(*b),
-                other => Err(format!(
-                    "must be true or false, not {}",
-                    article(other.type_str())
-                )),
-            }),
-            contour_length: None,
-            data: None,
-            clamp: self.clamps(t),
-            body_force: vec3(self, "body_force", "[fx, fy, fz] in dyne per cm"),
-        }
-    }
-
-    /// The `[[rod.clamp]]` tables of one rod.
-    fn clamps(&mut self, t: &Tab) -> Vec<super::ClampSpec> {
-        use super::{ClampAt, ClampSpec, RodEnd};
-        let Some(v) = self.lookup(t, "clamp", false) else {
-            return Vec::new();
-        };
-        let who = self.who(&t.path);
-        let items: Vec<&Spanned<DeValue>> = match v.get_ref() {
-            DeValue::Array(a) => a.iter().collect(),
-            other => {
-                self.problems.push(format!(
-                    "{who}{}.clamp: must be written [[rod.clamp]] after its [[rod]] (one table per clamp), not {} ({})",
-                    t.path,
-                    article(other.type_str()),
-                    self.at(v.span())
-                ));
-                self.broken.insert(join(&t.path, "clamp"));
-                return Vec::new();
-            }
-        };
-        let mut out = Vec::new();
-        for (j, item) in items.into_iter().enumerate() {
-            let path = format!("{}.clamp[{j}]", t.path);
-            let DeValue::Table(ct) = item.get_ref() else {
-                self.problems.push(format!(
-                    "{who}{path}: must be a [[rod.clamp]] table, not {} ({})",
-                    article(item.get_ref().type_str()),
-                    self.at(item.span())
-                ));
-                self.broken.insert(path);
-                continue;
-            };
-            if let Some(n) = self.rod_names.get(&t.path).cloned() {
-                self.rod_names.insert(path.clone(), n);
-            }
-            let c = self.tab(path, ct, CLAMP_KEYS);
-            let at = self
-                .get(&c, "at", true, |v| match v {
-                    DeValue::String(s) if s.as_ref() == "start" => Ok(ClampAt::End(RodEnd::Start)),
-                    DeValue::String(s) if s.as_ref() == "end" => Ok(ClampAt::End(RodEnd::End)),
-                    DeValue::Integer(_) => as_int(v, 0, i128::from(u32::MAX), "a point index")
-                        .map(|i| ClampAt::Index(i as usize)),
-                    _ => Err("must be \"start\", \"end\" or a point index (0-based)".into()),
-                })
-                .unwrap_or(ClampAt::End(RodEnd::Start));
-            out.push(ClampSpec {
-                at,
-                stiffness: self.f64(&c, "stiffness"),
-                rotational_stiffness: self
-                    .get(&c, "rotational_stiffness", false, as_f64)
-                    .unwrap_or(0.0),
-                spin: self.get(&c, "spin", false, as_f64).unwrap_or(0.0),
-            });
-        }
-        out
     }
 
     fn output(&mut self, t: &Tab) -> Output {
@@ -791,41 +509,7 @@ impl<'t> Walker<'t> {
     }
 }
 
-fn placeholder_rod() -> RodSpec {
-    RodSpec {
-        shape: Shape::TwistedRing,
-        radius: Some(f64::NAN),
-        points: 0,
-        twists: Some(0.0),
-        perturbation: Some(f64::NAN),
-        perturbation_phase: None,
-        perturbation_mode: None,
-        bend_perturbation: None,
-        bend_perturbation_mode: None,
-        bend_modulus: f64::NAN,
-        twist_modulus: f64::NAN,
-        shear_modulus: f64::NAN,
-        stretch_modulus: f64::NAN,
-        center: None,
-        delta_width: None,
-        name: None,
-        intrinsic_curvature: None,
-        intrinsic_twist: None,
-        length: None,
-        direction: None,
-        pitch: None,
-        turns: None,
-        axis: None,
-        path: None,
-        closed: None,
-        contour_length: None,
-        data: None,
-        clamp: Vec::new(),
-        body_force: None,
-    }
-}
-
-fn article(type_str: &str) -> String {
+pub(super) fn article(type_str: &str) -> String {
     match type_str {
         "array" | "integer" => format!("an {type_str}"),
         t => format!("a {t}"),
@@ -836,7 +520,7 @@ fn parse_int(s: &str, radix: u32) -> Option<i128> {
     i128::from_str_radix(s, radix).ok()
 }
 
-fn as_f64(v: &DeValue) -> Result<f64, String> {
+pub(super) fn as_f64(v: &DeValue) -> Result<f64, String> {
     match v {
         DeValue::Float(f) => {
             let s = f.as_str();
@@ -858,7 +542,7 @@ fn as_f64(v: &DeValue) -> Result<f64, String> {
     }
 }
 
-fn as_int(v: &DeValue, lo: i128, hi: i128, what: &str) -> Result<i128, String> {
+pub(super) fn as_int(v: &DeValue, lo: i128, hi: i128, what: &str) -> Result<i128, String> {
     match v {
         DeValue::Integer(i) => match parse_int(i.as_str(), i.radix()) {
             Some(x) if (lo..=hi).contains(&x) => Ok(x),
@@ -869,7 +553,7 @@ fn as_int(v: &DeValue, lo: i128, hi: i128, what: &str) -> Result<i128, String> {
     }
 }
 
-fn as_array<'a, 'i>(
+pub(super) fn as_array<'a, 'i>(
     v: &'a DeValue<'i>,
     len: usize,
     what: &str,

@@ -96,7 +96,7 @@ pub fn scene_for_rings(cells: usize, points: usize, rings: usize) -> Result<Scen
     let m = (1..).find(|m: &usize| m.pow(3) >= rings).expect("some m");
     let l = s.domain.length;
     let base = s.rod[0].clone();
-    let r0 = base.radius.expect("a ring");
+    let r0 = base.ring().expect("a ring").radius;
     let radius = r0.min(0.3 * l / m as f64);
     let pts = ((points as f64 * radius / r0).round() as usize).max(8);
     s.rod = (0..rings)
@@ -104,7 +104,7 @@ pub fn scene_for_rings(cells: usize, points: usize, rings: usize) -> Result<Scen
             let (a, b, c) = (i % m, (i / m) % m, i / (m * m));
             let site = |j: usize| (j as f64 + 0.5) * l / m as f64;
             let mut r = base.clone();
-            r.radius = Some(radius);
+            r.ring_mut().expect("a ring").radius = radius;
             r.points = pts;
             r.center = Some([site(a), site(b), site(c)]);
             r.name = Some(format!("ring{i}"));

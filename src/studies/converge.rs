@@ -144,7 +144,7 @@ impl Delta {
         }
         s.fluid.advection = self.advection;
         if self.bend_perturbation.is_some() {
-            s.rod[0].bend_perturbation = self.bend_perturbation;
+            s.rod[0].ring_mut().expect("a ring").bend_perturbation = self.bend_perturbation;
         }
         Ok(s)
     }
@@ -396,7 +396,7 @@ pub fn run_rung_at(
         delta_over_h: c / h,
         kernel: scene.domain.delta_kernel,
         advection: scene.fluid.advection,
-        bend_perturbation: scene.rod[0].bend_perturbation,
+        bend_perturbation: scene.rod[0].bend_perturbation(),
         backend: name,
         precision,
         steps,

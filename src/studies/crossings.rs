@@ -150,12 +150,18 @@ const FIG9: [Case; 11] = [
     Case {
         key: "fig9-phase-pi4",
         what: "perturbation's phase θ₀ = π/4 (ε sin(s/r0 − θ₀))",
-        apply: |s| s.rod[0].perturbation_phase = Some(std::f64::consts::FRAC_PI_4),
+        apply: |s| {
+            s.rod[0].ring_mut().expect("a ring").perturbation_phase =
+                Some(std::f64::consts::FRAC_PI_4)
+        },
     },
     Case {
         key: "fig9-phase-pi8",
         what: "perturbation's phase θ₀ = π/8",
-        apply: |s| s.rod[0].perturbation_phase = Some(std::f64::consts::FRAC_PI_8),
+        apply: |s| {
+            s.rod[0].ring_mut().expect("a ring").perturbation_phase =
+                Some(std::f64::consts::FRAC_PI_8)
+        },
     },
 ];
 
@@ -250,7 +256,7 @@ fn run_case(
             p.relative_move / c
         )
     });
-    let closed = resolved.rod[0].closed.unwrap_or(true);
+    let closed = resolved.rod[0].is_closed();
     let skip = ((4.0 * c / resolved.rod[0].ds()).ceil() as usize).max(1);
     let least_gap = files_by_step(&dir.join("rod"), ".csv")
         .into_iter()

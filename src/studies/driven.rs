@@ -273,7 +273,7 @@ pub fn flexible(
     let mut sc = scene("sediment-flexible", b)?;
     sc.rod[0].bend_modulus = bend;
     sc.rod[0].twist_modulus = bend;
-    let len = sc.rod[0].length.unwrap_or(4.0);
+    let len = sc.rod[0].straight().map_or(4.0, |s| s.length);
     let f = sc.rod[0]
         .body_force
         .map(|f| DVec3::from(f).length())
@@ -345,7 +345,7 @@ fn regime(whirls: bool) -> &'static str {
 pub fn whirl_scene(b: &Budget, rate: f64) -> Result<Scene> {
     let mut sc = scene("whirl", b)?;
     let r = &mut sc.rod[0];
-    r.intrinsic_curvature = Some([1e-3, 0.0]);
+    r.intrinsic_mut().expect("an open rod").curvature = Some([1e-3, 0.0]);
     r.bend_modulus = b.whirl_modulus;
     r.twist_modulus = b.whirl_modulus;
     r.stretch_modulus = WHIRL_STIFF;
@@ -392,7 +392,7 @@ fn whirl_legs(
     gpu: &GpuOptions,
 ) -> Result<Whirl> {
     let sc = whirl_scene(b, rate)?;
-    let len = sc.rod[0].length.unwrap_or(4.0);
+    let len = sc.rod[0].straight().map_or(4.0, |s| s.length);
     let mut s = Session::detached(&sc, kind, gpu, Schedule::NEVER)?;
     let x0 = s.sim.rods[0].rod.x.clone();
     let axis = (x0[1] - x0[0]).normalize();
@@ -464,7 +464,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<open_rods:
     let cells = sc_b.domain.cells;
     let h = sc_b.domain.length / cells as f64;
     let points = sc_b.rod[0].points;
-    let len = sc_b.rod[0].length.unwrap_or(4.0);
+    let len = sc_b.rod[0].straight().map_or(4.0, |s| s.length);
     let ds = len / (points - 1) as f64;
     let weight = sc_b.rod[0]
         .body_force

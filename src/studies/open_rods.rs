@@ -763,7 +763,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
     let mobility = rotational_mobility(&setup)?;
     let times: Vec<f64> = decay.samples.iter().skip(1).map(|s| s.0).collect();
     let end = decay.t_to;
-    let turns = tr.twists.unwrap_or(0.0);
+    let turns = tr.twists().unwrap_or(0.0);
     let model = twist_model(&mobility, a3, ds_tw, turns, &times);
     let model_rate = fit_rate(&model, decay.t_from, end);
     let late: Vec<f64> = (1..=40).map(|i| end * (1.0 + 0.1 * i as f64)).collect();
@@ -939,7 +939,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
     let curl_scene = scene("curl", b.curl_times.last().copied(), b)?;
     let (_, curl_default) = Scene::load("curl")?;
     let cr = &curl_scene.rod[0];
-    let kappa = cr.intrinsic_curvature.unwrap_or([0.0, 0.0]);
+    let kappa = cr.intrinsic_curvature().unwrap_or([0.0, 0.0]);
     let r_target = 1.0 / (kappa[0].hypot(kappa[1]));
     let end = curl_scene.time.end;
     let t1 = std::time::Instant::now();
@@ -951,7 +951,7 @@ pub fn run(b: &Budget, kind: BackendKind, gpu: &GpuOptions) -> Result<Section> {
         "A straight rod (L = {} cm, {} points, {}³) with intrinsic curvature (κ1, κ2) = ({}, {}) cm⁻¹: its \
          stress-free shape is a planar arc of radius R = {r_target} cm. Best-fit plane (least squares) and \
          circle (algebraic fit in that plane) of the points, to t = {end} s ({}; {wall:.0} s wall).\n",
-        cr.length.unwrap_or(f64::NAN),
+        cr.straight().map_or(f64::NAN, |s| s.length),
         cr.points,
         curl_scene.domain.cells,
         kappa[0],

@@ -190,7 +190,7 @@ pub fn placement_rows(
                 t.domain.cells,
                 *v,
                 t.rod[0].points,
-                t.rod[0].bend_perturbation,
+                t.rod[0].bend_perturbation(),
                 t.time.end,
                 c / h,
             )
@@ -222,7 +222,7 @@ pub fn placement_rows(
                 variant: *v,
                 delta_over_h: s.rod[0].delta_width.unwrap_or(h) / h,
                 points: s.rod[0].points,
-                bend_perturbation: s.rod[0].bend_perturbation,
+                bend_perturbation: s.rod[0].bend_perturbation(),
                 end: s.time.end,
                 motion: row.motion,
                 wall_s: t0.elapsed().as_secs_f64(),

@@ -59,9 +59,9 @@ impl Param {
         let r = &mut scene.rod[0];
         match self {
             Param::Key(k) => return set_key(scene, k, v),
-            Param::Twists => r.twists = Some(v.round()),
+            Param::Twists => r.set_twists(v.round())?,
             Param::TwistRatio => r.twist_modulus = v * r.bend_modulus,
-            Param::Perturbation => r.perturbation = Some(v),
+            Param::Perturbation => r.set_perturbation(v)?,
         }
         Ok(())
     }
@@ -132,7 +132,7 @@ pub fn set_key(scene: &mut Scene, path: &str, v: f64) -> Result<()> {
     let mut next: Scene =
         serde_json::from_value(json).map_err(|e| anyhow::anyhow!("--set {path}={v}: {e}"))?;
     for (new, old) in next.rod.iter_mut().zip(&scene.rod) {
-        new.data = old.data.clone();
+        new.copy_rows_from(old);
     }
     *scene = next;
     Ok(())
@@ -861,14 +861,14 @@ fn case_result(scene: &Scene, info: &RunInfo, class: Option<Class>) -> CaseResul
         name: String::new(),
         row: 0,
         col: 0,
-        twists: r.twists.unwrap_or(0.0) as i32,
+        twists: r.twists().unwrap_or(0.0) as i32,
         twist_ratio: r.twist_modulus / r.bend_modulus,
-        perturbation: r.perturbation.unwrap_or(0.0),
+        perturbation: r.perturbation().unwrap_or(0.0),
         // Michell's criterion is about twisted rings only.
         michell: if r.shape != crate::scene::Shape::TwistedRing {
             "n/a"
         } else if michell_unstable(
-            r.twists.unwrap_or(0.0) as i32,
+            r.twists().unwrap_or(0.0) as i32,
             r.bend_modulus,
             r.twist_modulus,
         ) {

@@ -211,7 +211,7 @@ fn time_step_rows(
                     && r.end == b.end
                     && r.delta_width
                         .is_none_or(|c| Some(c) == s.rod[0].delta_width)
-                    && r.bend_perturbation == s.rod[0].bend_perturbation
+                    && r.bend_perturbation == s.rod[0].bend_perturbation()
             })
     };
     cached(file, fits, || {
@@ -222,7 +222,7 @@ fn time_step_rows(
                 scene.time.dt,
                 b.end,
                 scene.rod[0]
-                    .bend_perturbation
+                    .bend_perturbation()
                     .map_or(String::new(), |a| format!(", seed {a} cm"))
             );
             let t0 = std::time::Instant::now();
@@ -235,7 +235,7 @@ fn time_step_rows(
                 dt: scene.time.dt,
                 end: b.end,
                 delta_width: scene.rod[0].delta_width,
-                bend_perturbation: scene.rod[0].bend_perturbation,
+                bend_perturbation: scene.rod[0].bend_perturbation(),
                 l2: converge::l2_common(&u, *n, &u2, *n, scene.domain.length)?,
                 wall_s: t0.elapsed().as_secs_f64(),
             });

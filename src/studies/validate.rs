@@ -403,7 +403,7 @@ fn michell(cx: &mut Ctx, md: &mut String) -> Result<()> {
          half (unstable, not yet coiled); *buckled*: coiled. `Nc` = self-contact regions.\n",
         base.domain.cells,
         r.points,
-        r.perturbation.unwrap_or(0.0),
+        r.perturbation().unwrap_or(0.0),
         r.bend_modulus,
         r.shear_modulus,
         b.michell_twists,
@@ -761,7 +761,7 @@ fn fig9(cx: &mut Ctx, md: &mut String) -> Result<()> {
     let _ = writeln!(
         md,
         "Scene `fig9` (p = {}, a3/a = {}, n_r = {}, {}³, Δs = {:.3} cm against c = {:.3} cm) to t = {} s.",
-        rs.twists.unwrap_or(0.0),
+        rs.twists().unwrap_or(0.0),
         rs.twist_modulus / rs.bend_modulus,
         rs.points,
         scene.domain.cells,

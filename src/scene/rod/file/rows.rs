@@ -3,7 +3,7 @@
 //! any snapshot a run wrote can start a new one.
 
 use super::RodData;
-use super::text::echo;
+use crate::scene::text::echo;
 use glam::{DMat3, DVec3};
 use std::path::Path;
 

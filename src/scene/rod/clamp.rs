@@ -1,0 +1,223 @@
+//! `[[rod.clamp]]` tables (points held by springs, motors) and the body
+//! force: how they are read, checked and turned into a [`Drive`].
+
+use super::RodSpec;
+use crate::rod::Rod;
+use crate::rod::drive::{Clamp, Drive};
+use crate::scene::checks::Problems;
+use crate::scene::parse::Tab;
+use crate::scene::parse::{Walker, article, as_f64, as_int};
+use crate::scene::text::num;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use toml::Spanned;
+use toml::de::DeValue;
+
+/// Which point a clamp holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ClampAt {
+    /// A point index, 0-based.
+    Index(usize),
+    End(RodEnd),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RodEnd {
+    Start,
+    End,
+}
+
+/// One `[[rod.clamp]]` table: a point held by springs; a motor when `spin`
+/// is set.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClampSpec {
+    pub at: ClampAt,
+    /// k_x, dyne/cm.
+    pub stiffness: f64,
+    /// k_θ, dyne·cm/rad; default 0 (a hinge: position only).
+    #[serde(default)]
+    pub rotational_stiffness: f64,
+    /// rad/s about the target D³; default 0.
+    #[serde(default)]
+    pub spin: f64,
+}
+
+impl ClampSpec {
+    /// The point index on a rod of `points` points (may be out of range:
+    /// validation refuses that).
+    pub fn point(&self, points: usize) -> usize {
+        match self.at {
+            ClampAt::Index(i) => i,
+            ClampAt::End(RodEnd::Start) => 0,
+            ClampAt::End(RodEnd::End) => points.saturating_sub(1),
+        }
+    }
+}
+
+pub(in crate::scene) const CLAMP_KEYS: &[(&str, &str)] = &[
+    ("at", "\"start\", \"end\" or a point index"),
+    ("stiffness", "k_x, dyne/cm"),
+    ("rotational_stiffness", "k_θ, dyne·cm per rad"),
+    ("spin", "rad/s about the clamped D³"),
+];
+
+/// The `[[rod.clamp]]` tables of the rod table `t`.
+pub(super) fn read(w: &mut Walker, t: &Tab) -> Vec<ClampSpec> {
+    let Some(v) = w.lookup(t, "clamp", false) else {
+        return Vec::new();
+    };
+    let who = w.who(&t.path);
+    let items: Vec<&Spanned<DeValue>> = match v.get_ref() {
+        DeValue::Array(a) => a.iter().collect(),
+        other => {
+            let problem = format!(
+                "{who}{}.clamp: must be written [[rod.clamp]] after its [[rod]] (one table per clamp), not {} ({})",
+                t.path,
+                article(other.type_str()),
+                w.at(v.span())
+            );
+            w.problems.push(problem);
+            w.broken.insert(format!("{}.clamp", t.path));
+            return Vec::new();
+        }
+    };
+    let mut out = Vec::new();
+    for (j, item) in items.into_iter().enumerate() {
+        let path = format!("{}.clamp[{j}]", t.path);
+        let DeValue::Table(ct) = item.get_ref() else {
+            let problem = format!(
+                "{who}{path}: must be a [[rod.clamp]] table, not {} ({})",
+                article(item.get_ref().type_str()),
+                w.at(item.span())
+            );
+            w.problems.push(problem);
+            w.broken.insert(path);
+            continue;
+        };
+        if let Some(n) = w.rod_names.get(&t.path).cloned() {
+            w.rod_names.insert(path.clone(), n);
+        }
+        let c = w.tab(path, ct, CLAMP_KEYS);
+        let at = w
+            .get(&c, "at", true, |v| match v {
+                DeValue::String(s) if s.as_ref() == "start" => Ok(ClampAt::End(RodEnd::Start)),
+                DeValue::String(s) if s.as_ref() == "end" => Ok(ClampAt::End(RodEnd::End)),
+                DeValue::Integer(_) => as_int(v, 0, i128::from(u32::MAX), "a point index")
+                    .map(|i| ClampAt::Index(i as usize)),
+                _ => Err("must be \"start\", \"end\" or a point index (0-based)".into()),
+            })
+            .unwrap_or(ClampAt::End(RodEnd::Start));
+        out.push(ClampSpec {
+            at,
+            stiffness: w.f64(&c, "stiffness"),
+            rotational_stiffness: w
+                .get(&c, "rotational_stiffness", false, as_f64)
+                .unwrap_or(0.0),
+            spin: w.get(&c, "spin", false, as_f64).unwrap_or(0.0),
+        });
+    }
+    out
+}
+
+/// Clamps and the body force: finite, non-negative springs that do
+/// something, spin only with a rotational spring, points on the rod.
+pub(super) fn check(p: &mut Problems, key: &str, r: &RodSpec) {
+    if let Some(f) = r.body_force
+        && f.iter().any(|v| !v.is_finite())
+    {
+        p.push(
+            &[&format!("{key}.body_force")],
+            format!(
+                "{key}.body_force = [{}]: every component must be finite (dyne per cm of rod)",
+                f.map(num).join(", ")
+            ),
+        );
+    }
+    for (j, c) in r.clamp.iter().enumerate() {
+        check_clamp(p, key, j, c, r);
+    }
+}
+
+fn check_clamp(p: &mut Problems, key: &str, j: usize, c: &ClampSpec, r: &RodSpec) {
+    let ck = |n: &str| format!("{key}.clamp[{j}].{n}");
+    for (name, v) in [
+        ("stiffness", c.stiffness),
+        ("rotational_stiffness", c.rotational_stiffness),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            p.push(
+                &[&ck(name)],
+                format!("{} = {}: must be a finite number ≥ 0", ck(name), num(v)),
+            );
+        }
+    }
+    if c.stiffness == 0.0 && c.rotational_stiffness == 0.0 {
+        p.push(
+            &[&ck("stiffness"), &ck("rotational_stiffness")],
+            format!(
+                "{key}.clamp[{j}]: stiffness and rotational_stiffness are both 0, so the clamp holds nothing; \
+                 give stiffness > 0 (dyne/cm) or rotational_stiffness > 0 (dyne·cm per rad), or remove it"
+            ),
+        );
+    }
+    if !c.spin.is_finite() {
+        p.push(
+            &[&ck("spin")],
+            format!(
+                "{} = {}: must be a finite rate (rad/s)",
+                ck("spin"),
+                num(c.spin)
+            ),
+        );
+    } else if c.spin != 0.0 && c.rotational_stiffness == 0.0 {
+        p.push(
+            &[&ck("spin"), &ck("rotational_stiffness")],
+            format!(
+                "{} = {}: a motor turns the clamped triad through its rotational spring, \
+                 but rotational_stiffness is 0; give rotational_stiffness > 0",
+                ck("spin"),
+                num(c.spin)
+            ),
+        );
+    }
+    if let ClampAt::Index(i) = c.at
+        && r.points_known()
+        && i >= r.points
+    {
+        p.push(
+            &[&ck("at"), &format!("{key}.points")],
+            format!(
+                "{} = {i}: the rod has points 0..={} (points = {}); use an index in that range, \
+                 \"start\" or \"end\"",
+                ck("at"),
+                r.points.saturating_sub(1),
+                r.points
+            ),
+        );
+    }
+}
+
+/// The clamps (holding `rod` where it starts) and body force of `r`; None
+/// for a free rod.
+pub(super) fn drive(r: &RodSpec, rod: &Rod) -> Option<Drive> {
+    (!r.clamp.is_empty() || r.body_force.is_some()).then(|| Drive {
+        clamps: r
+            .clamp
+            .iter()
+            .filter(|_| !rod.x.is_empty())
+            .map(|c| {
+                Clamp::holding(
+                    rod,
+                    c.point(rod.points()),
+                    c.stiffness,
+                    c.rotational_stiffness,
+                    c.spin,
+                )
+            })
+            .collect(),
+        body_force: DVec3::from_array(r.body_force.unwrap_or_default()),
+    })
+}
