@@ -123,3 +123,26 @@ fn recorded_scenes_read_back_and_write_the_same_bytes() {
         );
     }
 }
+
+/// A record holds its shape's keys only, and those the shape needs: one
+/// that does not (no ibrod ever wrote such a record) is refused by name.
+#[test]
+fn a_record_with_another_shapes_key_or_without_a_needed_one_is_refused() {
+    let (_, quick) = Scene::load("quick").unwrap();
+    let mut rec = serde_json::to_value(&quick.rod[0]).unwrap();
+    rec["length"] = json!(2.0);
+    let e = serde_json::from_value::<ibrod::scene::RodSpec>(rec)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`length` is not a key of shape = \"twisted-ring\""),
+        "{e}"
+    );
+    let (_, helix) = Scene::load("helix-rest").unwrap();
+    let mut rec = serde_json::to_value(&helix.rod[0]).unwrap();
+    rec.as_object_mut().unwrap().remove("pitch");
+    let e = serde_json::from_value::<ibrod::scene::RodSpec>(rec)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shape = \"helix\" needs `pitch`"), "{e}");
+}
