@@ -171,9 +171,9 @@ fn checkpoints_round_trip_every_rod() {
     let mut scene = quick.clone();
     let mut tail = builtin("helix-rest").rod[0].clone();
     tail.name = Some("tail".into());
-    tail.pitch = Some(-1.0);
+    tail.helix_mut().unwrap().pitch = -1.0;
     tail.center = Some([5.0, 5.0, 8.0]);
-    tail.intrinsic_twist = Some(0.5);
+    tail.intrinsic_mut().unwrap().twist = Some(0.5);
     scene.rod.push(tail);
     scene.validate().unwrap();
     let s = run(&scene, BackendKind::Cpu, 5);
@@ -206,7 +206,7 @@ fn gpu_matches_cpu_on_a_helix_and_a_ring() {
     scene.rod[0].delta_width = Some(2.0 * scene.grid().h());
     scene.rod[0].center = Some([5.0, 5.0, 2.5]);
     // The helix is stress-free; give it a kick through its strains.
-    scene.rod[0].intrinsic_twist = Some(1.0);
+    scene.rod[0].intrinsic_mut().unwrap().twist = Some(1.0);
     let mut ring = ring;
     ring.center = Some([5.0, 5.0, 7.0]);
     scene.rod.push(ring);
