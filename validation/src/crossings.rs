@@ -7,6 +7,7 @@
 //! between segments over its snapshots (rod::contact), which sees a strand
 //! between two points where point distances do not.
 
+use crate::budget::Crossings;
 use crate::report::{Section, builtin};
 use anyhow::Result;
 use ibrod::fluid::Backend;
@@ -18,35 +19,6 @@ use ibrod::studies::sweep::{self, CaseResult};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
-
-/// Sizes of the section.
-#[derive(Clone, Debug)]
-pub struct Budget {
-    pub fig6_end: f64,
-    pub fig9_end: f64,
-    /// Override the grid (the smoke test).
-    pub cells: Option<usize>,
-}
-
-impl Budget {
-    /// Figure 6 to 100 s (its crossing is at 68.7 s), Figure 9 to 200 s
-    /// (the paper's crossed by 136 s): about 25 min on 2 cores.
-    pub fn full() -> Budget {
-        Budget {
-            fig6_end: 100.0,
-            fig9_end: 200.0,
-            cells: None,
-        }
-    }
-
-    pub fn smoke() -> Budget {
-        Budget {
-            fig6_end: 0.1,
-            fig9_end: 0.1,
-            cells: Some(16),
-        }
-    }
-}
 
 /// One run: a key (its directory), what it changes, and the change.
 struct Case {
@@ -320,7 +292,7 @@ fn yes(b: bool) -> &'static str {
     if b { "crosses" } else { "does not cross" }
 }
 
-pub fn run(b: &Budget, work: &Path, backend: &Backend) -> Result<Section> {
+pub fn run(b: &Crossings, work: &Path, backend: &Backend) -> Result<Section> {
     let work = work.join("crossings");
     std::fs::create_dir_all(&work)?;
     let mut md = String::new();

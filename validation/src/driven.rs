@@ -12,6 +12,7 @@
 //! the scene itself at 32³ checks that the time-dependent code settles at
 //! that speed.
 
+use crate::budget::Driven;
 use crate::open_rods::{self, DragSetup, advance, cylinder_drag, hydrodynamic_radius};
 use crate::report::{Section, builtin};
 use anyhow::{Result, bail};
@@ -31,64 +32,8 @@ const WHIRL_CRITICAL: f64 = 8.9;
 /// ω = 8 rad/s (A = 10), so 3000 keeps it near 1%.
 const WHIRL_STIFF: f64 = 3000.0;
 
-/// Sizes of the driven-rod studies.
-#[derive(Clone, Debug)]
-pub struct Budget {
-    /// Override every scene's grid (smoke); None keeps them.
-    pub cells: Option<usize>,
-    /// End time of the 32³ settling runs, s.
-    pub settle_end: f64,
-    /// Grids of the rigid-mobility box trend, at h = 0.25 cm.
-    pub box_cells: Vec<usize>,
-    /// bend_modulus values of the flexible settling sweep.
-    pub flex_bends: Vec<f64>,
-    /// End time of each flexible run, s.
-    pub flex_end: f64,
-    /// Motor rates of the whirl sweep, rad/s.
-    pub whirl_rates: Vec<f64>,
-    /// End time of each whirl run, s.
-    pub whirl_end: f64,
-    /// bend = twist modulus of the whirl study's rod.
-    pub whirl_modulus: f64,
-    /// Hysteresis legs (from, to) rad/s: whirl at `from` for `whirl_end`,
-    /// then slow the motor to `to` for another `whirl_end`.
-    pub whirl_down: Vec<(f64, f64)>,
-}
-
-impl Budget {
-    /// What VALIDATION.md is made from (minutes on 2 CPU cores).
-    pub fn full() -> Budget {
-        Budget {
-            cells: None,
-            settle_end: 10.0,
-            box_cells: vec![32, 64, 128],
-            flex_bends: vec![0.1, 0.4, 1.6, 6.4],
-            flex_end: 40.0,
-            whirl_rates: vec![1.0, 2.0, 3.0, 4.0, 6.0, 8.0],
-            whirl_end: 20.0,
-            whirl_modulus: 10.0,
-            whirl_down: vec![(4.0, 3.0), (4.0, 2.0)],
-        }
-    }
-
-    /// Toy sizes: checks the pipeline, not the physics.
-    pub fn smoke() -> Budget {
-        Budget {
-            cells: Some(16),
-            settle_end: 0.1,
-            box_cells: vec![16],
-            flex_bends: vec![0.1, 1.6],
-            flex_end: 0.1,
-            whirl_rates: vec![2.0, 32.0],
-            whirl_end: 0.1,
-            whirl_modulus: 10.0,
-            whirl_down: vec![(32.0, 2.0)],
-        }
-    }
-}
-
 /// A built-in scene with the budget's grid override.
-pub fn scene(key: &str, b: &Budget) -> Result<Scene> {
+pub fn scene(key: &str, b: &Driven) -> Result<Scene> {
     builtin(key, None, b.cells)
 }
 
@@ -258,7 +203,7 @@ fn deflection(x: &[DVec3], length: f64) -> f64 {
 }
 
 /// Run `sediment-flexible` with bend (and twist) modulus `bend` to `end`.
-pub fn flexible(b: &Budget, bend: f64, end: f64, backend: &Backend) -> Result<Flex> {
+pub fn flexible(b: &Driven, bend: f64, end: f64, backend: &Backend) -> Result<Flex> {
     let mut sc = scene("sediment-flexible", b)?;
     sc.rod[0].bend_modulus = bend;
     sc.rod[0].twist_modulus = bend;
@@ -331,7 +276,7 @@ fn regime(whirls: bool) -> &'static str {
 /// (κ1 = 1e-3 /cm) to seed the bending mode reproducibly, bend = twist
 /// modulus `modulus`, stretch and shear raised to 3000 (the length held),
 /// the motor at `rate`.
-pub fn whirl_scene(b: &Budget, rate: f64) -> Result<Scene> {
+pub fn whirl_scene(b: &Driven, rate: f64) -> Result<Scene> {
     let mut sc = scene("whirl", b)?;
     let r = &mut sc.rod[0];
     r.intrinsic_mut().expect("an open rod").curvature = Some([1e-3, 0.0]);
@@ -347,7 +292,7 @@ pub fn whirl_scene(b: &Budget, rate: f64) -> Result<Scene> {
 }
 
 /// Run the whirl study at `rate` to `end`, sampling 8 times.
-pub fn whirl(b: &Budget, rate: f64, end: f64, backend: &Backend) -> Result<Whirl> {
+pub fn whirl(b: &Driven, rate: f64, end: f64, backend: &Backend) -> Result<Whirl> {
     whirl_legs(b, rate, None, end, backend)
 }
 
@@ -355,12 +300,12 @@ pub fn whirl(b: &Budget, rate: f64, end: f64, backend: &Backend) -> Result<Whirl
 /// `to` (its angle continuous) and run another `end`; the samples are the
 /// second leg's. A rod that still whirls at a rate where the run from rest
 /// twirls is on the other branch of a hysteresis loop.
-pub fn whirl_down(b: &Budget, from: f64, to: f64, end: f64, backend: &Backend) -> Result<Whirl> {
+pub fn whirl_down(b: &Driven, from: f64, to: f64, end: f64, backend: &Backend) -> Result<Whirl> {
     whirl_legs(b, from, Some(to), end, backend)
 }
 
 fn whirl_legs(
-    b: &Budget,
+    b: &Driven,
     rate: f64,
     then: Option<f64>,
     end: f64,
@@ -419,7 +364,7 @@ fn whirl_legs(
 
 /// Run every driven-rod study and write the section's Markdown (without
 /// its markers).
-pub fn run(b: &Budget, backend: &Backend) -> Result<Section> {
+pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
     let kind = backend.kind;
     let mut md = String::new();
     let mut verdicts = Vec::new();

@@ -3,12 +3,14 @@
 //! beside ours. It is a workspace member of its own so the product carries
 //! none of its runs or prose; `report` is what its sections share.
 //!
+//! - `budget`: how large each study is, full or smoke;
 //! - `validate`: the whole report (Michell, Figures 3–9, lengths,
 //!   convergence) and `--section` regeneration;
 //! - `crossings`, `table4`, `placement`: why Figures 6/9 and Table 4
 //!   differ from the paper;
 //! - `open_rods`, `driven`: drags, twist relaxation, settling, whirling.
 
+pub mod budget;
 pub mod crossings;
 pub mod driven;
 pub mod open_rods;

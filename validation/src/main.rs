@@ -4,7 +4,8 @@
 
 use clap::Parser;
 use ibrod::cli::{BackendArgs, STOP, catch_ctrlc, interrupted};
-use ibrod_validation::validate::{self, Budget, Paths};
+use ibrod_validation::budget::Budget;
+use ibrod_validation::validate::{self, Paths};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

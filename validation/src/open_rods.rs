@@ -8,6 +8,7 @@
 //! Δt so large that ρ/Δt ≪ μk² at every resolved mode (the viscous part
 //! of (57) is implicit), so u = f/(μk²) up to a relative 1e-6.
 
+use crate::budget::OpenRods;
 use crate::report::{Section, builtin};
 use anyhow::{Context, Result, bail};
 use glam::DVec3;
@@ -522,57 +523,9 @@ pub fn largest_displacement(scene: &Scene, backend: &Backend, every: u64) -> Res
     Ok((worst, disp(&s)))
 }
 
-/// Sizes of the open-rod studies.
-#[derive(Clone, Debug)]
-pub struct Budget {
-    /// Grid of the ζ_r rows (box = cells·h, rod length half the box).
-    pub rot_cells: usize,
-    /// Grids of the translational-drag rows, at the same h and rod.
-    pub trans_cells: Vec<usize>,
-    /// h of the drag rows, cm.
-    pub h: f64,
-    /// End times of twist-release, curl (and the earlier curl sample) and
-    /// helix-rest; None keeps the scene's.
-    pub twist_end: Option<f64>,
-    /// Times at which the curl arc is fitted; the run goes to the last
-    /// (the scene's own end is 4 s, where the arc is still closing).
-    pub curl_times: Vec<f64>,
-    pub helix_end: Option<f64>,
-    /// Override the scenes' grids (smoke); None keeps them.
-    pub cells: Option<usize>,
-}
-
-impl Budget {
-    /// What VALIDATION.md is made from (a few minutes on 2 CPU cores).
-    pub fn full() -> Budget {
-        Budget {
-            rot_cells: 32,
-            trans_cells: vec![32, 64, 128],
-            h: 0.25,
-            twist_end: None,
-            curl_times: vec![4.0, 10.0, 20.0, 40.0, 80.0, 120.0],
-            helix_end: None,
-            cells: None,
-        }
-    }
-
-    /// Toy sizes: checks the pipeline, not the physics.
-    pub fn smoke() -> Budget {
-        Budget {
-            rot_cells: 16,
-            trans_cells: vec![16, 32],
-            h: 0.25,
-            twist_end: Some(0.1),
-            curl_times: vec![0.05, 0.1],
-            helix_end: Some(0.1),
-            cells: Some(16),
-        }
-    }
-}
-
 /// Run every open-rod study and write the section's Markdown (without
 /// its markers).
-pub fn run(b: &Budget, backend: &Backend) -> Result<Section> {
+pub fn run(b: &OpenRods, backend: &Backend) -> Result<Section> {
     let kind = backend.kind;
     let mut md = String::new();
     let mut verdicts = Vec::new();

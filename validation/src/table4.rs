@@ -10,6 +10,7 @@
 //! directory, for the same rungs, times and [`converge::Delta`], is reused
 //! (each takes about 50 min on 2 cores).
 
+use crate::budget::Table4;
 use crate::placement::{self, PlacementRow, Variant};
 use crate::report::{Section, cached};
 use anyhow::{Context, Result};
@@ -26,39 +27,9 @@ pub const PAPER: [(usize, [f64; 3]); 2] = [
     (64, [1.9599, 1.9991, 2.0937]),
 ];
 
-#[derive(Clone, Debug)]
-pub struct Budget {
-    pub rungs: Vec<usize>,
-    pub end: f64,
-    /// δ width for every rung (None: the scenes' h₆₄).
-    pub delta_width: Option<f64>,
-    /// Earlier comparison times of the 4-point ladder.
-    pub at: Vec<f64>,
-}
-
-impl Budget {
-    pub fn full() -> Budget {
-        Budget {
-            rungs: vec![32, 64, 128],
-            end: 40.0,
-            delta_width: None,
-            at: vec![5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0],
-        }
-    }
-
-    pub fn smoke() -> Budget {
-        Budget {
-            rungs: vec![16, 32, 64],
-            end: 0.1,
-            delta_width: Some(converge::REDUCED_DELTA_WIDTH),
-            at: vec![0.04, 0.06],
-        }
-    }
-}
-
 /// A saved ladder of these rungs, end, earlier times and [`converge::Delta`]
 /// (δ width, coarse kernel, advection form, seed), if there is one.
-fn saved(dir: &Path, b: &Budget, delta: &converge::Delta, at: &[f64]) -> Option<Report> {
+fn saved(dir: &Path, b: &Table4, delta: &converge::Delta, at: &[f64]) -> Option<Report> {
     let text = std::fs::read_to_string(dir.join("converge.json")).ok()?;
     let r: Report = serde_json::from_str(&text).ok()?;
     let rungs: Vec<usize> = r.rows.iter().map(|row| row.cells).collect();
@@ -91,7 +62,7 @@ fn ladder_dir(work: &Path, delta: &converge::Delta) -> std::path::PathBuf {
 
 /// The 4-point ladder of the paper's ring with `kernel` on the c = h/2 rung
 /// and `advection` on every rung.
-fn paper_delta(b: &Budget, kernel: KernelShape, advection: Advection) -> converge::Delta {
+fn paper_delta(b: &Table4, kernel: KernelShape, advection: Advection) -> converge::Delta {
     converge::Delta {
         width: b.delta_width,
         coarse_kernel: kernel,
@@ -101,7 +72,7 @@ fn paper_delta(b: &Budget, kernel: KernelShape, advection: Advection) -> converg
 }
 
 fn ladder(
-    b: &Budget,
+    b: &Table4,
     work: &Path,
     backend: &Backend,
     delta: converge::Delta,
@@ -155,7 +126,7 @@ struct TimeStepRow {
 
 /// The ladder's first two rungs and their scenes: the rows that rerun a
 /// rung with one choice changed use these (the finest is too costly).
-fn first_rungs(b: &Budget) -> Result<Vec<(usize, ibrod::scene::Scene)>> {
+fn first_rungs(b: &Table4) -> Result<Vec<(usize, ibrod::scene::Scene)>> {
     ladder_rungs(
         b,
         &paper_delta(b, KernelShape::FourPoint, Advection::Upwind),
@@ -165,7 +136,7 @@ fn first_rungs(b: &Budget) -> Result<Vec<(usize, ibrod::scene::Scene)>> {
 
 /// The first `count` rungs of the ladder `delta`, with their scenes.
 fn ladder_rungs(
-    b: &Budget,
+    b: &Table4,
     delta: &converge::Delta,
     count: usize,
 ) -> Result<Vec<(usize, ibrod::scene::Scene)>> {
@@ -180,7 +151,7 @@ fn ladder_rungs(
 /// [`ladder_rungs`]), reused from `file` when it
 /// holds the same grids, steps, end, δ width and seed.
 fn time_step_rows(
-    b: &Budget,
+    b: &Table4,
     file: &Path,
     want: &[(usize, ibrod::scene::Scene)],
     backend: &Backend,
@@ -243,7 +214,7 @@ const OTHER_FORMS: [Advection; 2] = [Advection::Central, Advection::Off];
 /// The first two rungs with central advection and with none, against the
 /// upwind run, reused from `work/table4-advection/rows.json` when it holds
 /// the same grids, forms and end.
-fn advection_rows(b: &Budget, work: &Path, backend: &Backend) -> Result<Vec<AdvectionRow>> {
+fn advection_rows(b: &Table4, work: &Path, backend: &Backend) -> Result<Vec<AdvectionRow>> {
     let want = first_rungs(b)?;
     let fits = |rows: &[AdvectionRow]| {
         let expect: Vec<(usize, Advection)> = want
@@ -290,7 +261,7 @@ fn triple(v: [f64; 3]) -> String {
     format!("{:.2} / {:.2} / {:.2}", v[0], v[1], v[2])
 }
 
-pub fn run(b: &Budget, work: &Path, backend: &Backend) -> Result<Section> {
+pub fn run(b: &Table4, work: &Path, backend: &Backend) -> Result<Section> {
     // The rows of minutes first, so a failure shows before the hour-long ladders.
     let dt_rows = time_step_rows(
         b,
@@ -593,7 +564,7 @@ fn central_table(md: &mut String, up: &Report, central: &Report) {
 /// Where each rung's ring is in its motion at each comparison time, with
 /// the ratio there: a difference at one time is an error estimate only when
 /// the rungs are at the same stage.
-fn timing_table(md: &mut String, b: &Budget, four: &Report, intro: &str) {
+fn timing_table(md: &mut String, b: &Table4, four: &Report, intro: &str) {
     let m = match four.rows.first() {
         Some(r) if four.rows.len() >= 3 => r.cells,
         _ => return,
@@ -765,7 +736,7 @@ pub const SEED: f64 = 0.01;
 
 /// The seeded ladder: the paper's rungs with c = h of the coarsest (so
 /// c/h ≥ 1 on every rung) and the ring lifted by [`SEED`].
-fn seeded_delta(b: &Budget) -> converge::Delta {
+fn seeded_delta(b: &Table4) -> converge::Delta {
     let length = converge::rung_scene(b.rungs[0], b.end, b.delta_width)
         .map_or(f64::NAN, |s| s.domain.length);
     converge::Delta {
@@ -779,7 +750,7 @@ fn seeded_delta(b: &Budget) -> converge::Delta {
 /// The placement runs: the paper's ring on the first two rungs as in the
 /// ladder, moved by half a cell and with twice the points; the seeded ring
 /// on the coarsest rung as in the ladder and moved.
-fn placement_runs(b: &Budget, work: &Path, backend: &Backend) -> Result<Vec<PlacementRow>> {
+fn placement_runs(b: &Table4, work: &Path, backend: &Backend) -> Result<Vec<PlacementRow>> {
     let mut runs = Vec::new();
     for (_, s) in first_rungs(b)? {
         for v in [Variant::AsLadder, Variant::Moved, Variant::TwicePoints] {
@@ -800,7 +771,7 @@ fn placement_runs(b: &Budget, work: &Path, backend: &Backend) -> Result<Vec<Plac
 /// The section on translation invariance and the seed.
 fn why_the_coarse_rung_lags(
     md: &mut String,
-    b: &Budget,
+    b: &Table4,
     drags: &[placement::RungDrag],
     place: &[PlacementRow],
 ) -> Result<()> {
@@ -891,7 +862,7 @@ fn why_the_coarse_rung_lags(
 }
 
 /// The seeded ladder's text and timing table.
-fn seeded_text(md: &mut String, b: &Budget, seeded: &Report, dt_rows: &[TimeStepRow]) {
+fn seeded_text(md: &mut String, b: &Table4, seeded: &Report, dt_rows: &[TimeStepRow]) {
     let d = seeded_delta(b);
     let c = d.width.unwrap_or(f64::NAN);
     let ratios: Vec<String> = seeded

@@ -7,6 +7,7 @@
 //! completed with the same scene is reused, so an interrupted validation
 //! continues where it stopped.
 
+use crate::budget::Budget;
 use crate::crossings;
 use crate::driven;
 use crate::open_rods;
@@ -24,81 +25,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
-
-/// Sizes of the studies.
-#[derive(Clone, Debug)]
-pub struct Budget {
-    /// Michell sweep: twists and end time (32³, ε = 0.1).
-    pub michell_twists: String,
-    pub michell_ratios: String,
-    pub michell_end: f64,
-    /// Figures 4, 5, 6 (64³, ε = 0.001) end time.
-    pub shapes_end: f64,
-    /// Figure 8 (64³, p = 5) ε values and end time.
-    pub fig8_eps: String,
-    pub fig8_end: f64,
-    /// Figure 3 and Figure 9 end times.
-    pub fig3_end: f64,
-    pub fig9_end: f64,
-    /// Convergence ladders: (rungs, end, δ width).
-    pub ladders: Vec<(Vec<usize>, f64, Option<f64>)>,
-    /// Override every scene's grid (the smoke test); None keeps the paper's.
-    pub cells: Option<usize>,
-    /// The open-rod section's sizes.
-    pub open_rods: open_rods::Budget,
-    /// The driven-rod section's sizes.
-    pub driven: driven::Budget,
-    /// Figures 6 and 9's crossings.
-    pub crossings: crossings::Budget,
-    /// Table 4's ladder at t = 40 s.
-    pub table4: table4::Budget,
-}
-
-impl Budget {
-    /// What VALIDATION.md is made from: about an hour on 2 CPU cores.
-    pub fn full() -> Budget {
-        Budget {
-            michell_twists: "1..6".into(),
-            michell_ratios: "1/3,2/3,1,3/2".into(),
-            michell_end: 250.0,
-            shapes_end: 200.0,
-            fig8_eps: "0.1,0.25,0.325,0.4".into(),
-            fig8_end: 150.0,
-            fig3_end: 100.0,
-            fig9_end: 400.0,
-            ladders: vec![
-                (vec![16, 32, 64], 2.0, Some(converge::REDUCED_DELTA_WIDTH)),
-                (vec![32, 64, 128], 4.0, None),
-            ],
-            cells: None,
-            open_rods: open_rods::Budget::full(),
-            driven: driven::Budget::full(),
-            crossings: crossings::Budget::full(),
-            table4: table4::Budget::full(),
-        }
-    }
-
-    /// Every study at toy size (16³, a few steps): checks the pipeline,
-    /// not the physics.
-    pub fn smoke() -> Budget {
-        Budget {
-            michell_twists: "1,2".into(),
-            michell_ratios: "3/2".into(),
-            michell_end: 0.2,
-            shapes_end: 0.2,
-            fig8_eps: "0.1,0.4".into(),
-            fig8_end: 0.2,
-            fig3_end: 0.2,
-            fig9_end: 0.2,
-            ladders: vec![(vec![16, 32, 64], 0.1, Some(converge::REDUCED_DELTA_WIDTH))],
-            cells: Some(16),
-            open_rods: open_rods::Budget::smoke(),
-            driven: driven::Budget::smoke(),
-            crossings: crossings::Budget::smoke(),
-            table4: table4::Budget::smoke(),
-        }
-    }
-}
 
 /// Where things go.
 pub struct Paths {

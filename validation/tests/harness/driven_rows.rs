@@ -5,7 +5,8 @@
 
 use glam::DVec3;
 use ibrod::fluid::Backend;
-use ibrod_validation::driven::{self, Budget};
+use ibrod_validation::budget::Driven as Budget;
+use ibrod_validation::driven;
 
 /// End time of the 16³ settling runs, s (2500 steps; the box's slowest
 /// mode relaxes in ρB²/(4π²μ) = 1.6 s).

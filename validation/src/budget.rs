@@ -1,0 +1,248 @@
+//! How large every study of the report is: one place that chooses each
+//! section's sizes, for the full report (`Budget::full`, what
+//! VALIDATION.md is made from) and the smoke run (`Budget::smoke`: every
+//! scene at 16³ for a few steps, which checks the pipeline, not the
+//! physics).
+
+use ibrod::studies::converge;
+
+/// The grid of every scene in the smoke run.
+pub const SMOKE_CELLS: usize = 16;
+
+/// Sizes of the studies.
+#[derive(Clone, Debug)]
+pub struct Budget {
+    /// Michell sweep: twists and end time (32³, ε = 0.1).
+    pub michell_twists: String,
+    pub michell_ratios: String,
+    pub michell_end: f64,
+    /// Figures 4, 5, 6 (64³, ε = 0.001) end time.
+    pub shapes_end: f64,
+    /// Figure 8 (64³, p = 5) ε values and end time.
+    pub fig8_eps: String,
+    pub fig8_end: f64,
+    /// Figure 3 and Figure 9 end times.
+    pub fig3_end: f64,
+    pub fig9_end: f64,
+    /// Convergence ladders: (rungs, end, δ width).
+    pub ladders: Vec<(Vec<usize>, f64, Option<f64>)>,
+    /// Override every scene's grid (the smoke test); None keeps the paper's.
+    pub cells: Option<usize>,
+    /// The open-rod section's sizes.
+    pub open_rods: OpenRods,
+    /// The driven-rod section's sizes.
+    pub driven: Driven,
+    /// Figures 6 and 9's crossings.
+    pub crossings: Crossings,
+    /// Table 4's ladder at t = 40 s.
+    pub table4: Table4,
+}
+
+impl Budget {
+    /// What VALIDATION.md is made from: about an hour on 2 CPU cores.
+    pub fn full() -> Budget {
+        Budget {
+            michell_twists: "1..6".into(),
+            michell_ratios: "1/3,2/3,1,3/2".into(),
+            michell_end: 250.0,
+            shapes_end: 200.0,
+            fig8_eps: "0.1,0.25,0.325,0.4".into(),
+            fig8_end: 150.0,
+            fig3_end: 100.0,
+            fig9_end: 400.0,
+            ladders: vec![
+                (vec![16, 32, 64], 2.0, Some(converge::REDUCED_DELTA_WIDTH)),
+                (vec![32, 64, 128], 4.0, None),
+            ],
+            cells: None,
+            open_rods: OpenRods::full(),
+            driven: Driven::full(),
+            crossings: Crossings::full(),
+            table4: Table4::full(),
+        }
+    }
+
+    /// Every study at toy size (16³, a few steps): checks the pipeline,
+    /// not the physics.
+    pub fn smoke() -> Budget {
+        Budget {
+            michell_twists: "1,2".into(),
+            michell_ratios: "3/2".into(),
+            michell_end: 0.2,
+            shapes_end: 0.2,
+            fig8_eps: "0.1,0.4".into(),
+            fig8_end: 0.2,
+            fig3_end: 0.2,
+            fig9_end: 0.2,
+            ladders: vec![(vec![16, 32, 64], 0.1, Some(converge::REDUCED_DELTA_WIDTH))],
+            cells: Some(SMOKE_CELLS),
+            open_rods: OpenRods::smoke(),
+            driven: Driven::smoke(),
+            crossings: Crossings::smoke(),
+            table4: Table4::smoke(),
+        }
+    }
+}
+
+/// Sizes of the open-rod studies.
+#[derive(Clone, Debug)]
+pub struct OpenRods {
+    /// Grid of the ζ_r rows (box = cells·h, rod length half the box).
+    pub rot_cells: usize,
+    /// Grids of the translational-drag rows, at the same h and rod.
+    pub trans_cells: Vec<usize>,
+    /// h of the drag rows, cm.
+    pub h: f64,
+    /// End times of twist-release, curl (and the earlier curl sample) and
+    /// helix-rest; None keeps the scene's.
+    pub twist_end: Option<f64>,
+    /// Times at which the curl arc is fitted; the run goes to the last
+    /// (the scene's own end is 4 s, where the arc is still closing).
+    pub curl_times: Vec<f64>,
+    pub helix_end: Option<f64>,
+    /// Override the scenes' grids (smoke); None keeps them.
+    pub cells: Option<usize>,
+}
+
+impl OpenRods {
+    /// What VALIDATION.md is made from (a few minutes on 2 CPU cores).
+    pub fn full() -> OpenRods {
+        OpenRods {
+            rot_cells: 32,
+            trans_cells: vec![32, 64, 128],
+            h: 0.25,
+            twist_end: None,
+            curl_times: vec![4.0, 10.0, 20.0, 40.0, 80.0, 120.0],
+            helix_end: None,
+            cells: None,
+        }
+    }
+
+    /// Toy sizes: checks the pipeline, not the physics.
+    pub fn smoke() -> OpenRods {
+        OpenRods {
+            rot_cells: 16,
+            trans_cells: vec![16, 32],
+            h: 0.25,
+            twist_end: Some(0.1),
+            curl_times: vec![0.05, 0.1],
+            helix_end: Some(0.1),
+            cells: Some(SMOKE_CELLS),
+        }
+    }
+}
+
+/// Sizes of the driven-rod studies.
+#[derive(Clone, Debug)]
+pub struct Driven {
+    /// Override every scene's grid (smoke); None keeps them.
+    pub cells: Option<usize>,
+    /// End time of the 32³ settling runs, s.
+    pub settle_end: f64,
+    /// Grids of the rigid-mobility box trend, at h = 0.25 cm.
+    pub box_cells: Vec<usize>,
+    /// bend_modulus values of the flexible settling sweep.
+    pub flex_bends: Vec<f64>,
+    /// End time of each flexible run, s.
+    pub flex_end: f64,
+    /// Motor rates of the whirl sweep, rad/s.
+    pub whirl_rates: Vec<f64>,
+    /// End time of each whirl run, s.
+    pub whirl_end: f64,
+    /// bend = twist modulus of the whirl study's rod.
+    pub whirl_modulus: f64,
+    /// Hysteresis legs (from, to) rad/s: whirl at `from` for `whirl_end`,
+    /// then slow the motor to `to` for another `whirl_end`.
+    pub whirl_down: Vec<(f64, f64)>,
+}
+
+impl Driven {
+    /// What VALIDATION.md is made from (minutes on 2 CPU cores).
+    pub fn full() -> Driven {
+        Driven {
+            cells: None,
+            settle_end: 10.0,
+            box_cells: vec![32, 64, 128],
+            flex_bends: vec![0.1, 0.4, 1.6, 6.4],
+            flex_end: 40.0,
+            whirl_rates: vec![1.0, 2.0, 3.0, 4.0, 6.0, 8.0],
+            whirl_end: 20.0,
+            whirl_modulus: 10.0,
+            whirl_down: vec![(4.0, 3.0), (4.0, 2.0)],
+        }
+    }
+
+    /// Toy sizes: checks the pipeline, not the physics.
+    pub fn smoke() -> Driven {
+        Driven {
+            cells: Some(SMOKE_CELLS),
+            settle_end: 0.1,
+            box_cells: vec![16],
+            flex_bends: vec![0.1, 1.6],
+            flex_end: 0.1,
+            whirl_rates: vec![2.0, 32.0],
+            whirl_end: 0.1,
+            whirl_modulus: 10.0,
+            whirl_down: vec![(32.0, 2.0)],
+        }
+    }
+}
+
+/// Sizes of the section.
+#[derive(Clone, Debug)]
+pub struct Crossings {
+    pub fig6_end: f64,
+    pub fig9_end: f64,
+    /// Override the grid (the smoke test).
+    pub cells: Option<usize>,
+}
+
+impl Crossings {
+    /// Figure 6 to 100 s (its crossing is at 68.7 s), Figure 9 to 200 s
+    /// (the paper's crossed by 136 s): about 25 min on 2 cores.
+    pub fn full() -> Crossings {
+        Crossings {
+            fig6_end: 100.0,
+            fig9_end: 200.0,
+            cells: None,
+        }
+    }
+
+    pub fn smoke() -> Crossings {
+        Crossings {
+            fig6_end: 0.1,
+            fig9_end: 0.1,
+            cells: Some(SMOKE_CELLS),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Table4 {
+    pub rungs: Vec<usize>,
+    pub end: f64,
+    /// δ width for every rung (None: the scenes' h₆₄).
+    pub delta_width: Option<f64>,
+    /// Earlier comparison times of the 4-point ladder.
+    pub at: Vec<f64>,
+}
+
+impl Table4 {
+    pub fn full() -> Table4 {
+        Table4 {
+            rungs: vec![32, 64, 128],
+            end: 40.0,
+            delta_width: None,
+            at: vec![5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0],
+        }
+    }
+
+    pub fn smoke() -> Table4 {
+        Table4 {
+            rungs: vec![16, 32, 64],
+            end: 0.1,
+            delta_width: Some(converge::REDUCED_DELTA_WIDTH),
+            at: vec![0.04, 0.06],
+        }
+    }
+}
