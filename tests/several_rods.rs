@@ -166,9 +166,9 @@ fn checkpoints_round_trip_every_rod() {
     let mut scene = quick.clone();
     let mut tail = builtin("helix-rest").rod[0].clone();
     tail.name = Some("tail".into());
-    tail.pitch = Some(-1.0);
+    tail.helix_mut().unwrap().pitch = -1.0;
     tail.center = Some([5.0, 5.0, 8.0]);
-    tail.intrinsic_twist = Some(0.5);
+    tail.intrinsic_mut().unwrap().twist = Some(0.5);
     scene.rod.push(tail);
     scene.validate().unwrap();
     let s = run(&scene, BackendKind::Cpu, 5);
