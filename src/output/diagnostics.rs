@@ -174,16 +174,15 @@ impl Diagnostics {
             .join(",")
     }
 
-    /// A row of a file with `header` back into its values.
-    pub fn parse(header: &str, line: &str) -> Option<Diagnostics> {
-        let names: Vec<&str> = header.split(',').collect();
-        let fields: Vec<&str> = line.split(',').collect();
+    /// A row of a file with header `names` back into its values.
+    pub fn parse(names: &csv::StringRecord, fields: &csv::StringRecord) -> Option<Diagnostics> {
+        let names: Vec<&str> = names.iter().collect();
         if names.len() != fields.len() {
             return None;
         }
         let mut d = Diagnostics::default();
         let single = !names.iter().any(|n| n.contains('.'));
-        for (name, field) in names.iter().zip(&fields) {
+        for (name, field) in names.iter().zip(fields.iter()) {
             let v: Option<f64> = if field.is_empty() {
                 None
             } else {
@@ -253,10 +252,16 @@ fn row_of<'a>(d: &'a mut Diagnostics, name: &str) -> &'a mut RodRow {
 /// The last row of `csv` at or before `step` (what a resumed run continues from).
 pub fn last_row_until(csv: &Path, step: u64) -> Option<Diagnostics> {
     let text = fs::read_to_string(csv).ok()?;
-    let mut lines = text.lines();
-    let header = lines.next()?;
-    lines
-        .filter_map(|l| Diagnostics::parse(header, l))
+    // Fields exactly as written (no quoting, no trimming); a torn row has
+    // too few and is skipped, like any row that does not parse.
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .quoting(false)
+        .from_reader(text.as_bytes());
+    let mut rows = reader.records().map_while(Result::ok);
+    let header = rows.next()?;
+    rows.filter_map(|r| Diagnostics::parse(&header, &r))
         .take_while(|d| d.step <= step)
         .last()
 }

@@ -43,15 +43,24 @@ pub struct Table {
 
 impl Table {
     pub fn parse(text: &str) -> Result<Table> {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let header = lines.next().context("empty file: no header line")?;
-        let names: Vec<String> = header.split(',').map(|s| s.trim().to_owned()).collect();
+        // No quoting: a field is what stands between two commas. Rows may
+        // be short (torn) or long; lines of blanks are skipped.
+        let mut csv = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .quoting(false)
+            .from_reader(text.as_bytes());
+        let mut records = csv
+            .records()
+            .filter(|r| !matches!(r, Ok(r) if r.len() == 1 && r[0].trim().is_empty()));
+        let header = records.next().context("empty file: no header line")??;
+        let names: Vec<String> = header.iter().map(|s| s.trim().to_owned()).collect();
         let mut columns = vec![Vec::new(); names.len()];
-        for line in lines {
-            let mut fields = line.split(',');
-            for col in columns.iter_mut() {
-                let v = fields
-                    .next()
+        for r in records {
+            let r = r?;
+            for (i, col) in columns.iter_mut().enumerate() {
+                let v = r
+                    .get(i)
                     .and_then(|f| f.trim().parse::<f64>().ok())
                     .unwrap_or(f64::NAN);
                 col.push(v);

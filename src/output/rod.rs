@@ -35,8 +35,18 @@ pub fn write_rod_csv(path: &Path, rod: &Rod) -> Result<()> {
 pub fn read_rod_csv(path: &Path) -> Result<(Vec<glam::DVec3>, Vec<glam::DMat3>)> {
     let text =
         fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
+    // Numbers as the writer wrote them: no quoting, no trimming; the row
+    // length is checked here, with the line.
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .quoting(false)
+        .from_reader(text.as_bytes());
+    let mut records = csv.records();
+    let header = match records.next().transpose()? {
+        Some(h) => h.iter().collect::<Vec<_>>().join(","),
+        None => String::new(),
+    };
     if header != ROD_HEADER {
         anyhow::bail!(
             "{}: header is '{header}', expected '{ROD_HEADER}'",
@@ -45,17 +55,18 @@ pub fn read_rod_csv(path: &Path) -> Result<(Vec<glam::DVec3>, Vec<glam::DMat3>)>
     }
     let mut xs = Vec::new();
     let mut ds = Vec::new();
-    for (i, line) in lines.enumerate() {
-        let v: Vec<f64> = line
-            .split(',')
+    for r in records {
+        let r = r?;
+        let line = r.position().map_or(0, |p| p.line());
+        let v: Vec<f64> = r
+            .iter()
             .map(|s| s.parse::<f64>())
             .collect::<Result<_, _>>()
-            .with_context(|| format!("{} line {}: not a number", path.display(), i + 2))?;
+            .with_context(|| format!("{} line {line}: not a number", path.display()))?;
         if v.len() != 12 {
             anyhow::bail!(
-                "{} line {}: {} columns, expected 12",
+                "{} line {line}: {} columns, expected 12",
                 path.display(),
-                i + 2,
                 v.len()
             );
         }
