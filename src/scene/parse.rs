@@ -9,7 +9,7 @@
 //! placeholder.
 
 use super::rod::{CLAMP_KEYS, KEYS as ROD_KEYS};
-use super::text::{ECHO_CHARS, LineIndex, echo, edit_distance, snippet};
+use super::text::{ECHO_CHARS, LineIndex, echo, snippet};
 use super::{Domain, Fluid, Output, RodSpec, Scene, Time};
 use crate::fluid::Advection;
 use crate::fluid::delta::KernelShape;
@@ -175,8 +175,8 @@ impl<'t> Walker<'t> {
             let hint = if name.len() <= 64 {
                 names
                     .iter()
-                    .filter(|n| edit_distance(name, n) <= 2)
-                    .min_by_key(|n| edit_distance(name, n))
+                    .filter(|n| strsim::levenshtein(name, n) <= 2)
+                    .min_by_key(|n| strsim::levenshtein(name, n))
                     .map(|n| format!("did you mean `{n}`? "))
                     .unwrap_or_default()
             } else {

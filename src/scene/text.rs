@@ -140,21 +140,6 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
     i
 }
 
-/// Edit distance, to suggest the key a typo meant. Short inputs only.
-pub fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, &cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != cb);
-            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
 /// Serialise a number of turns as an integer when it is one (a twisted
 /// ring's `twists`, always whole), so a ring's record keeps the exact text it
 /// had when `twists` was an integer key.
@@ -207,6 +192,5 @@ mod tests {
         assert_eq!(line_col("ab\ncd", 3), (2, 1));
         assert_eq!(line_col("", 0), (1, 1));
         assert_eq!(line_col_bytes(b"ab\ncd", 3), (2, 1));
-        assert_eq!(edit_distance("viscosty", "viscosity"), 1);
     }
 }
