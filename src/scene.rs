@@ -20,6 +20,7 @@ mod checks;
 mod parse;
 mod rod;
 mod text;
+mod walk;
 
 pub use rod::ROD_HEADER;
 pub use rod::{

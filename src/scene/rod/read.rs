@@ -4,7 +4,7 @@
 
 use super::clamp;
 use super::{FileSpec, HelixSpec, Intrinsic, RingSpec, RodSpec, Shape, ShapeSpec, StraightSpec};
-use crate::scene::parse::{Tab, Walker, article, as_array, as_f64, as_int};
+use crate::scene::walk::{Tab, Walker, article, as_array, as_f64, as_int};
 use std::collections::HashSet;
 use toml::de::DeValue;
 

@@ -45,7 +45,7 @@ impl RingSpec {
     /// stands as NaN (twists: 0).
     pub(super) fn read(k: &mut RodKeys) -> (RingSpec, usize) {
         let twists = k.get("twists", true, |v| {
-            crate::scene::parse::as_int(
+            crate::scene::walk::as_int(
                 v,
                 i128::from(i32::MIN),
                 i128::from(i32::MAX),
