@@ -14,7 +14,6 @@
 
 use std::path::Path;
 
-use crate::common;
 use crate::common::ibrod;
 
 fn copy_dir(from: &Path, to: &Path) {
