@@ -214,7 +214,7 @@ impl Rod {
     ///
     /// R is built from the scaled axis W Δt through a unit quaternion, which is
     /// exact at |W| = 0 (identity) and has no 0/0 at tiny |W|. Triads are not
-    /// re-orthonormalized: tests/rod.rs measures the drift of 1e5 random small
+    /// re-orthonormalized: tests/it/rod.rs measures the drift of 1e5 random small
     /// rotations (`advance_orthonormality_drift`): max |DᵀD - I| = 7.4e-14
     /// after 1e5 steps, so no correction is needed.
     pub fn advance(&mut self, u: &[DVec3], w: &[DVec3], dt: f64) {

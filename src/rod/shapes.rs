@@ -196,7 +196,7 @@ impl Straight {
 /// [`Helix::build`] sets as the intrinsic ones: the discrete helix is
 /// stress-free to round-off. They differ from the continuum
 /// κ1 = 0, κ2 = R/(R² + p²), τ = p/(R² + p²) (p = P/2π) by O(φ²)
-/// (tests/open_rod.rs measures φ²/57 relative; docs/numerics.md §16).
+/// (tests/it/open_rod.rs measures φ²/57 relative; docs/numerics.md §16).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Helix {
     pub radius: f64,

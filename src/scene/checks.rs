@@ -399,7 +399,7 @@ fn names(p: &mut Problems, rods: &[RodSpec]) {
 }
 
 /// How many times over its estimated explicit limit a clamp's spring may
-/// be (tests/drive.rs measures the real onset at 1.5–2× the limit in the
+/// be (tests/it/drive.rs measures the real onset at 1.5–2× the limit in the
 /// inertial regime, as k Δt M = 2 predicts).
 const CLAMP_LIMIT_FACTOR: f64 = 1.0;
 
@@ -421,7 +421,7 @@ impl Scene {
                 continue;
             }
             // The δ support (4c)³ is the fluid a point drags along in one
-            // step; tests/drive.rs measures the onset at 1.5–2× this limit.
+            // step; tests/it/drive.rs measures the onset at 1.5–2× this limit.
             let vol = (4.0 * c).powi(3);
             let m_t = (1.0 / (6.0 * PI * mu * c)).min(dt / (rho * vol));
             let m_r = (1.0 / (8.0 * PI * mu * c.powi(3))).min(dt / (rho * vol * c * c));

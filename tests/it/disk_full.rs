@@ -2,7 +2,7 @@
 //! its temporaries, still writes the final run.json, and says exactly what
 //! it kept. Runs on a 200 KB tmpfs where the test may mount one (root);
 //! elsewhere the same path is covered by the injected write failure in
-//! tests/runner.rs, and this test says it was skipped.
+//! tests/it/runner.rs, and this test says it was skipped.
 
 use crate::common;
 
@@ -30,7 +30,7 @@ fn a_full_disk_stops_cleanly_and_says_what_was_kept() {
     if !mounted {
         eprintln!(
             "SKIPPED a_full_disk_stops_cleanly_and_says_what_was_kept: cannot mount a tmpfs here \
-             (needs root); tests/runner.rs injects the same failure"
+             (needs root); tests/it/runner.rs injects the same failure"
         );
         return;
     }

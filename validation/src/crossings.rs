@@ -467,7 +467,7 @@ pub fn run(b: &Crossings, work: &Path, backend: &Backend) -> Result<Section> {
                  Wr {wr:.2}, so Tw {:.2}: the paper's Figure 9, which crosses between t = 118 and 136 s, loses its \
                  twist (\"the twist has dropped to p = 0\") and relaxes back to the circle. That is the built-in \
                  scene `fig9-crossing`. Whether the pressed strands of the coiled ring slip through each other \
-                 depends on where they meet relative to each other's points (`tests/contact.rs`: a strand that \
+                 depends on where they meet relative to each other's points (`tests/slow/contact.rs`: a strand that \
                  meets a point of a sparse rod stalls, one that meets a gap passes), and the phase, which the \
                  paper does not state, moves that place.",
                 o.crossings,

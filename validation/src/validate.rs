@@ -856,7 +856,7 @@ fn convergence(cx: &mut Ctx, md: &mut String) -> Result<()> {
         md,
         "The 16³ rung (ring radius 4h, 2-point δ) is outside the asymptotic range and the early-time \
          differences swing with the elastic oscillations, so its ratios are not a first-order test; see \
-         tests/converge.rs for the measured spread."
+         tests/it/converge.rs for the measured spread."
     );
     Ok(())
 }

@@ -11,7 +11,7 @@
 //!
 //! Each runs the same f32 operations in the same order as the separate
 //! passes (the same shared WGSL functions), so a fused step is the
-//! separate step bit for bit (`tests/gpu_layout.rs`). Where the adapter
+//! separate step bit for bit (`tests/it/gpu_layout.rs`). Where the adapter
 //! cannot run one (workgroup memory, storage buffers per stage, a z-line
 //! too long) the step keeps its separate passes.
 

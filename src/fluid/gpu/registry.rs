@@ -1,7 +1,7 @@
 //! Every compute kernel of the backend, by name. Each kernel declares its
 //! own [`Shader`] beside its bindings and compiles it from there; this is
 //! the one module that knows them all, so it sits above every kernel and
-//! none depends on it. tests/shaders.rs validates every source listed here
+//! none depends on it. tests/it/shaders.rs validates every source listed here
 //! and checks that every `shaders/*.wgsl` file is listed, so a kernel left
 //! out cannot go unvalidated.
 

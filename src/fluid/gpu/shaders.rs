@@ -1,7 +1,7 @@
 //! How every compute shader's source is put together: a kernel declares
 //! its [`Shader`] beside its Rust types, and [`Shader::source_split`] is
 //! the one function that assembles what the device compiles from it. The
-//! list of every kernel is `super::registry`, which tests/shaders.rs
+//! list of every kernel is `super::registry`, which tests/it/shaders.rs
 //! validates with naga on exactly that output, so the build and the test
 //! cannot drift apart.
 //!
@@ -17,7 +17,7 @@
 //! disagree with itself, whereas a checked pair still has to be edited in
 //! step by hand. What generation cannot guarantee is that WGSL's layout
 //! rules (a `vec4` aligned to 16, a uniform struct's padding) place each
-//! member where `#[repr(C)]` does; tests/shaders.rs compares naga's member
+//! member where `#[repr(C)]` does; tests/it/shaders.rs compares naga's member
 //! offsets and sizes with `offset_of!`/`size_of` for every struct of every
 //! kernel.
 //!
@@ -136,7 +136,7 @@ pub struct Slot {
 /// WGSL global variable, so buffers are bound by name, not by position:
 /// `bindings! { pub struct SpreadBindings { p: Uniform = 0, rod: Read = 1 } }`.
 /// A missing or misspelt name is a compile error; `SLOTS` lists the
-/// (name, index, access) that tests/shaders.rs checks against the WGSL.
+/// (name, index, access) that tests/it/shaders.rs checks against the WGSL.
 macro_rules! bindings {
     (
         $(#[$m:meta])*

@@ -31,7 +31,7 @@
 //!   uploaded once in `new`; scratch buffers are shared by both directions
 //!   and all three components, which run one after another.
 //!
-//! Checked on lavapipe against an f64 DFT (tests/gpu_vkfft.rs): N = 8, 12,
+//! Checked on lavapipe against an f64 DFT (tests/it/gpu_vkfft.rs): N = 8, 12,
 //! 16, 17, 32 in the suite; 2–128 including odd and prime N once by hand.
 //!
 //! Limits: vkfft-rs 0.1.2 dispatches one workgroup per batch along x and

@@ -3,7 +3,7 @@
 //! spec was before it was split by shape — every shape's keys optional, in
 //! one fixed order that keeps a twisted ring's record what it was before
 //! open rods existed — so records written by any earlier ibrod read back,
-//! and a spec writes the same bytes it always did (tests/scene_records.rs).
+//! and a spec writes the same bytes it always did (tests/it/scene_records.rs).
 
 use super::{
     ClampSpec, FileSpec, HelixSpec, Intrinsic, RingSpec, RodSpec, Shape, ShapeSpec, StraightSpec,
