@@ -416,7 +416,12 @@ fn both_views_are_drawn_on_the_gl_adapter() {
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("gl.png");
     let o = Command::new(std::env::current_exe().unwrap())
-        .args(["both_views_are_drawn_on_the_gl_adapter", "--exact"])
+        // Its name in this binary is the module path's tail and the fn name.
+        .arg(format!(
+            "{}::both_views_are_drawn_on_the_gl_adapter",
+            module_path!().split_once("::").map_or("", |(_, m)| m)
+        ))
+        .arg("--exact")
         .args(["--nocapture", "--test-threads=1"])
         .env("VK_ICD_FILENAMES", "/nonexistent")
         .env("VK_DRIVER_FILES", "/nonexistent")
