@@ -7,6 +7,7 @@
 //! Default points: 10000 100000. The rod is the quick scene's perturbed
 //! p = 5 ring (radius 2.5) at l points, the skip of the minimum distance
 //! is the run loop's ⌈4c/Δs⌉ with c = 2Δs (the paper's Δs ≈ h/2, c = h), 8.
+//! Distances are taken in the quick scene's 10 cm periodic box.
 
 use ibrod::rod::topology::{min_distance, min_distance_exhaustive, twist, writhe};
 use ibrod::rod::{Material, TwistedRing};
@@ -50,10 +51,10 @@ fn main() {
         let reps = if l <= 20_000 { 5 } else { 1 };
         let (tw, _) = time(20, || twist(&rod));
         let (wr, _) = time(reps, || writhe(&rod.x));
-        let (md, d) = time(20, || min_distance(&rod.x, skip));
+        let (md, d) = time(20, || min_distance(&rod.x, skip, Some(10.0)));
         // The old loop only where it finishes in seconds.
         let brute = if l <= 20_000 {
-            let (ms, e) = time(1, || min_distance_exhaustive(&rod.x, skip));
+            let (ms, e) = time(1, || min_distance_exhaustive(&rod.x, skip, Some(10.0)));
             assert_eq!(e.to_bits(), d.to_bits(), "cell list and O(l²) loop differ");
             format!("{ms:.1}")
         } else {

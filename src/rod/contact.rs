@@ -11,8 +11,13 @@
 //! Point-to-point distances miss the first; the Lk jump of a closed rod
 //! sees either only at the next diagnostic row and not at all for open rods
 //! or between rods. Segments see both, at the step where they happen.
+//!
+//! Rods live in a periodic box: a pair of segments is measured between
+//! one and the image of the other nearest to it (by their midpoints; a
+//! segment is far shorter than half the box), so rods that meet across a
+//! face of the box are seen as the fluid sees them.
 
-use super::topology::{CellList, bounds};
+use super::cells::{CellList, Period, extent, min_image};
 use glam::DVec3;
 
 /// A rod's centreline as contact sees it: its points, and whether the
@@ -108,14 +113,27 @@ fn all_segments(strands: &[Strand<'_>]) -> Vec<SegId> {
         .collect()
 }
 
+/// The lattice shift that takes segment `b` of `strands` to its image
+/// nearest segment `a` (zero in free space).
+fn image_shift(strands: &[Strand<'_>], a: SegId, b: SegId, period: Period) -> DVec3 {
+    let mid = |id: SegId| {
+        let (p, q) = strands[id.0].ends(id.1);
+        0.5 * (p + q)
+    };
+    let d = mid(a) - mid(b);
+    d - min_image(d, period)
+}
+
 /// Pairs of counted segments whose midpoints are within `reach` + the
-/// longest segment of each other, hence every pair at distance ≤ `reach`,
-/// each once; all counted pairs when a cell list cannot be built.
+/// longest segment of each other (in the minimum image), hence every pair
+/// at distance ≤ `reach`, each once; all counted pairs when a cell list
+/// cannot be built.
 fn candidate_pairs(
     strands: &[Strand<'_>],
     segs: &[SegId],
     reach: f64,
     skip: usize,
+    period: Period,
 ) -> Vec<(SegId, SegId)> {
     let ends: Vec<(DVec3, DVec3)> = segs.iter().map(|&(i, k)| strands[i].ends(k)).collect();
     let mids: Vec<DVec3> = ends.iter().map(|(a, b)| 0.5 * (*a + *b)).collect();
@@ -123,7 +141,7 @@ fn candidate_pairs(
     let mut out = Vec::new();
     let finite = mids.iter().all(|m| m.is_finite()) && reach.is_finite();
     match finite
-        .then(|| CellList::new(&mids, reach + longest))
+        .then(|| CellList::new(&mids, reach + longest, period))
         .flatten()
     {
         Some(grid) => {
@@ -164,15 +182,15 @@ fn candidate_pairs(
 /// The search radius starts at the longest segment and grows fourfold
 /// until the minimum found lies within it (then no pair outside can beat
 /// it), so rods in contact cost one O(segments) pass.
-pub fn min_segment_distance(strands: &[Strand<'_>], skip: usize) -> f64 {
+pub fn min_segment_distance(strands: &[Strand<'_>], skip: usize, period: Period) -> f64 {
     let segs = all_segments(strands);
     let pair_distance = |(a, b): (SegId, SegId)| {
         let (p0, p1) = strands[a.0].ends(a.1);
         let (q0, q1) = strands[b.0].ends(b.1);
-        segment_distance(p0, p1, q0, q1)
+        let shift = image_shift(strands, a, b, period);
+        segment_distance(p0, p1, q0 + shift, q1 + shift)
     };
-    let (lo, hi) = bounds(strands.iter().flat_map(|s| s.x.iter()));
-    let extent = (hi - lo).max_element();
+    let extent = extent(strands.iter().flat_map(|s| s.x.iter()), period);
     let longest = segs
         .iter()
         .map(|&(i, k)| {
@@ -182,7 +200,7 @@ pub fn min_segment_distance(strands: &[Strand<'_>], skip: usize) -> f64 {
         .fold(0.0, f64::max);
     let mut reach = longest.max(extent * 1e-9);
     loop {
-        let m = candidate_pairs(strands, &segs, reach, skip)
+        let m = candidate_pairs(strands, &segs, reach, skip, period)
             .into_iter()
             .map(pair_distance)
             .fold(f64::INFINITY, f64::min);
@@ -227,7 +245,12 @@ pub struct Passage {
 /// further than its fastest end), so a step without contact costs one
 /// O(segments) cell-list pass. A pair that meets and parts again within
 /// the step (V returns to its sign) is not a passage.
-pub fn passages(before: &[Strand<'_>], after: &[Strand<'_>], skip: usize) -> Vec<Passage> {
+pub fn passages(
+    before: &[Strand<'_>],
+    after: &[Strand<'_>],
+    skip: usize,
+    period: Period,
+) -> Vec<Passage> {
     let skip = skip.max(1);
     let same = before.len() == after.len()
         && before
@@ -247,9 +270,11 @@ pub fn passages(before: &[Strand<'_>], after: &[Strand<'_>], skip: usize) -> Vec
     }
     let segs = all_segments(before);
     let mut out = Vec::new();
-    for (a, b) in candidate_pairs(before, &segs, 2.0 * moved, skip) {
+    for (a, b) in candidate_pairs(before, &segs, 2.0 * moved, skip, period) {
         // Each pair in one order: the lower (strand, segment) first.
         let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        // One image of b for the whole step: the points move continuously.
+        let shift = image_shift(before, a, b, period);
         let at = |tau: f64| {
             let lerp = |s: &[Strand<'_>], id: SegId| s[id.0].ends(id.1);
             let (p0, p1) = lerp(before, a);
@@ -259,8 +284,8 @@ pub fn passages(before: &[Strand<'_>], after: &[Strand<'_>], skip: usize) -> Vec
             (
                 p0.lerp(r0, tau),
                 p1.lerp(r1, tau),
-                q0.lerp(s0, tau),
-                q1.lerp(s1, tau),
+                q0.lerp(s0, tau) + shift,
+                q1.lerp(s1, tau) + shift,
             )
         };
         let (p0, p1, q0, q1) = at(0.0);
@@ -389,7 +414,7 @@ mod tests {
             ]
         }
         let (s0, s1) = (strands(&a, &b0), strands(&a, &b1));
-        let p = passages(&s0, &s1, 1);
+        let p = passages(&s0, &s1, 1, None);
         assert_eq!(p.len(), 1, "{p:?}");
         assert_eq!((p[0].a, p[0].b), ((0, 5), (1, 5)));
         assert!((p[0].at - 0.75).abs() < 1e-9, "{}", p[0].at);
@@ -397,13 +422,13 @@ mod tests {
         assert!((p[0].relative_move - 0.4).abs() < 1e-12);
         // Stopping short of a is no passage, nor is moving away.
         let short: Vec<DVec3> = b0.iter().map(|p| *p - v(0.0, 0.0, 0.29)).collect();
-        assert!(passages(&s0, &strands(&a, &short), 1).is_empty());
+        assert!(passages(&s0, &strands(&a, &short), 1, None).is_empty());
         let away: Vec<DVec3> = b0.iter().map(|p| *p + v(0.0, 0.0, 0.4)).collect();
-        assert!(passages(&s0, &strands(&a, &away), 1).is_empty());
+        assert!(passages(&s0, &strands(&a, &away), 1, None).is_empty());
         // Passing beside the end of a (past x = 1) is no passage either.
         let beside: Vec<DVec3> = s1[1].x.iter().map(|p| *p + v(1.2, 0.0, 0.0)).collect();
         let before: Vec<DVec3> = b0.iter().map(|p| *p + v(1.2, 0.0, 0.0)).collect();
-        assert!(passages(&strands(&a, &before), &strands(&a, &beside), 1).is_empty());
+        assert!(passages(&strands(&a, &before), &strands(&a, &beside), 1, None).is_empty());
     }
 
     /// A closed ring's far side passing through its near side: a self-passage.
@@ -437,6 +462,7 @@ mod tests {
                 closed: true,
             }],
             1,
+            None,
         );
         assert!(
             found.iter().any(|p| (p.a, p.b) == ((0, 10), (0, 30))),
@@ -461,9 +487,9 @@ mod tests {
                 closed: false,
             },
         ];
-        let d = min_segment_distance(&s, 1);
+        let d = min_segment_distance(&s, 1, None);
         assert!((d - 0.1).abs() < 1e-12, "{d}");
-        let points = crate::rod::topology::min_distance_across(&[&a, &b]);
+        let points = crate::rod::topology::min_distance_across(&[&a, &b], None);
         assert!(points > 0.5, "{points}");
         // The same answer as every pair, on a long wiggly closed strand.
         let n = 500;
@@ -481,7 +507,7 @@ mod tests {
             x: &wiggle,
             closed: true,
         }];
-        let fast = min_segment_distance(&one, 3);
+        let fast = min_segment_distance(&one, 3, None);
         let mut slow = f64::INFINITY;
         for i in 0..n {
             for j in i + 1..n {

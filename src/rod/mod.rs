@@ -6,6 +6,7 @@
 //! (`x_axis = D¹`, `y_axis = D²`, `z_axis = D³`), so Σ_α D^α_{k+1}(D^α_k)^T
 //! of (40) is `triad[k+1] * triad[k].transpose()`.
 
+pub mod cells;
 pub mod contact;
 pub mod drive;
 pub mod elastic;

@@ -10,6 +10,7 @@
 //! diagnostics detect a self-crossing (a jump of ±2 in Lk).
 
 use super::Rod;
+use super::cells::{CellList, MAX_CELLS_PER_AXIS, Period, distance_squared, extent};
 use super::elastic::half_triad;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -203,20 +204,8 @@ pub fn link(rod: &Rod) -> f64 {
 /// Below this many points the O(l²) loop is cheaper than building a cell list.
 const EXHAUSTIVE_BELOW: usize = 64;
 
-/// Relative margin of a cell's side over the distance it must capture: the
-/// cell coordinates (p − origin)/side carry a rounding error of a few ε times
-/// |p − origin|/side ≤ [`MAX_CELLS_PER_AXIS`], about 2e-7 cells at most, so
-/// two points whose computed distance is at most the target always land in
-/// the same or adjacent cells.
-const CELL_MARGIN: f64 = 1e-6;
-
-/// Beyond this many cells along an axis (points spread far wider than the
-/// distance sought, or non-finite extents) the margin above no longer holds;
-/// the exhaustive loop answers instead.
-const MAX_CELLS_PER_AXIS: f64 = 1e9;
-
-/// Minimum |X_i - X_j| over pairs whose index distance (mod l) exceeds `skip`.
-/// Returns +∞ when no such pair exists.
+/// Minimum |X_i - X_j| (in the minimum image of `period`) over pairs whose
+/// index distance (mod l) exceeds `skip`. Returns +∞ when no such pair exists.
 ///
 /// Exact, and bitwise equal to the O(l²) loop over all pairs (the minimum of
 /// the same `distance_squared` values, one square root at the end), in
@@ -227,13 +216,13 @@ const MAX_CELLS_PER_AXIS: f64 = 1e9;
 /// bound is the least chord over skip + 1 segments, so a cube holds O(skip)
 /// points per strand passing through it. Non-finite points (which the O(l²)
 /// loop never picks) and degenerate spreads fall back to that loop.
-pub fn min_distance(x: &[DVec3], skip: usize) -> f64 {
-    self_distance(x, skip, true)
+pub fn min_distance(x: &[DVec3], skip: usize, period: Period) -> f64 {
+    self_distance(x, skip, true, period)
 }
 
 /// [`min_distance`] for a closed (index distance mod l) or open (plain
 /// index distance) rod.
-pub fn self_distance(x: &[DVec3], skip: usize, closed: bool) -> f64 {
+pub fn self_distance(x: &[DVec3], skip: usize, closed: bool, period: Period) -> f64 {
     let l = x.len();
     // The largest index distance: ⌊l/2⌋ cyclically, l − 1 along an open rod.
     let widest = if closed { l / 2 } else { l.saturating_sub(1) };
@@ -241,19 +230,19 @@ pub fn self_distance(x: &[DVec3], skip: usize, closed: bool) -> f64 {
         return f64::INFINITY;
     }
     if l < EXHAUSTIVE_BELOW || !x.iter().all(|p| p.is_finite()) {
-        return self_distance_exhaustive(x, skip, closed);
+        return self_distance_exhaustive(x, skip, closed, period);
     }
     let k = skip + 1;
     let pairs = if closed { l } else { l - k };
     let bound = (0..pairs)
         .into_par_iter()
-        .map(|i| x[i].distance_squared(x[(i + k) % l]))
+        .map(|i| distance_squared(x[i], x[(i + k) % l], period))
         .reduce(|| f64::INFINITY, f64::min);
     if bound == 0.0 {
         return 0.0;
     }
-    let Some(grid) = CellList::new(x, bound.sqrt()) else {
-        return self_distance_exhaustive(x, skip, closed);
+    let Some(grid) = CellList::new(x, bound.sqrt(), period) else {
+        return self_distance_exhaustive(x, skip, closed, period);
     };
     let far = |i: usize, j: usize| index_distance(i, j, l, closed) > skip;
     let cells = &grid.cells;
@@ -272,7 +261,7 @@ pub fn self_distance(x: &[DVec3], skip: usize, closed: bool) -> f64 {
                     let rest = if cj == ci { &other[a + 1..] } else { other };
                     for &j in rest {
                         if far(i, j) {
-                            m = m.min(x[i].distance_squared(x[j]));
+                            m = m.min(distance_squared(x[i], x[j], period));
                         }
                     }
                 }
@@ -291,12 +280,12 @@ fn index_distance(i: usize, j: usize, l: usize, closed: bool) -> usize {
 
 /// The O(l²) definition of [`min_distance`], which the cell list reproduces
 /// bit for bit; also its answer for small or degenerate inputs.
-pub fn min_distance_exhaustive(x: &[DVec3], skip: usize) -> f64 {
-    self_distance_exhaustive(x, skip, true)
+pub fn min_distance_exhaustive(x: &[DVec3], skip: usize, period: Period) -> f64 {
+    self_distance_exhaustive(x, skip, true, period)
 }
 
 /// The O(l²) definition of [`self_distance`].
-pub fn self_distance_exhaustive(x: &[DVec3], skip: usize, closed: bool) -> f64 {
+pub fn self_distance_exhaustive(x: &[DVec3], skip: usize, closed: bool, period: Period) -> f64 {
     let l = x.len();
     (0..l)
         .into_par_iter()
@@ -304,7 +293,7 @@ pub fn self_distance_exhaustive(x: &[DVec3], skip: usize, closed: bool) -> f64 {
             let mut m = f64::INFINITY;
             for j in i + 1..l {
                 if index_distance(i, j, l, closed) > skip {
-                    m = m.min(x[i].distance_squared(x[j]));
+                    m = m.min(distance_squared(x[i], x[j], period));
                 }
             }
             m
@@ -321,7 +310,7 @@ pub fn self_distance_exhaustive(x: &[DVec3], skip: usize, closed: bool) -> f64 {
 /// starts at the mean point spacing and grows fourfold until the minimum
 /// found is no more than the side. Exact (bitwise equal to the all-pairs
 /// loop); +∞ with fewer than two non-empty rods.
-pub fn min_distance_across(rods: &[&[DVec3]]) -> f64 {
+pub fn min_distance_across(rods: &[&[DVec3]], period: Period) -> f64 {
     if rods.iter().filter(|r| !r.is_empty()).count() < 2 {
         return f64::INFINITY;
     }
@@ -338,7 +327,7 @@ pub fn min_distance_across(rods: &[&[DVec3]]) -> f64 {
                 let mut m = f64::INFINITY;
                 for j in i + 1..points.len() {
                     if owner[i] != owner[j] {
-                        m = m.min(points[i].distance_squared(points[j]));
+                        m = m.min(distance_squared(points[i], points[j], period));
                     }
                 }
                 m
@@ -349,8 +338,7 @@ pub fn min_distance_across(rods: &[&[DVec3]]) -> f64 {
     if points.len() < 2 * EXHAUSTIVE_BELOW || !points.iter().all(|p| p.is_finite()) {
         return exhaustive();
     }
-    let (lo, hi) = bounds(points.iter());
-    let extent = (hi - lo).max_element();
+    let extent = extent(points.iter(), period);
     if extent == 0.0 {
         return 0.0;
     }
@@ -362,7 +350,7 @@ pub fn min_distance_across(rods: &[&[DVec3]]) -> f64 {
     let spacing = path / links.max(1) as f64;
     let mut s = spacing.max(extent / MAX_CELLS_PER_AXIS);
     loop {
-        let Some(grid) = CellList::new(&points, s) else {
+        let Some(grid) = CellList::new(&points, s, period) else {
             return exhaustive();
         };
         let m = (0..points.len())
@@ -372,14 +360,14 @@ pub fn min_distance_across(rods: &[&[DVec3]]) -> f64 {
                 for c in grid.neighbours(grid.key(points[i])) {
                     for &j in grid.members(c) {
                         if owner[j] != owner[i] {
-                            m = m.min(points[i].distance_squared(points[j]));
+                            m = m.min(distance_squared(points[i], points[j], period));
                         }
                     }
                 }
                 m
             })
             .reduce(|| f64::INFINITY, f64::min);
-        if m <= s * s || s > extent {
+        if m <= s * s || s > extent || grid.covers_all() {
             return m.sqrt();
         }
         s *= 4.0;
@@ -394,16 +382,15 @@ pub fn min_distance_across(rods: &[&[DVec3]]) -> f64 {
 /// grows fourfold. s starts at the mean spacing of consecutive points, so
 /// rods in contact finish in the first pass and distant ones after
 /// log₄(distance / spacing) cheap passes.
-pub fn min_distance_between(a: &[DVec3], b: &[DVec3]) -> f64 {
+pub fn min_distance_between(a: &[DVec3], b: &[DVec3], period: Period) -> f64 {
     if a.is_empty() || b.is_empty() {
         return f64::INFINITY;
     }
     let finite = |v: &[DVec3]| v.iter().all(|p| p.is_finite());
     if a.len() * b.len() < EXHAUSTIVE_BELOW * EXHAUSTIVE_BELOW || !finite(a) || !finite(b) {
-        return min_distance_between_exhaustive(a, b);
+        return min_distance_between_exhaustive(a, b, period);
     }
-    let (lo, hi) = bounds(a.iter().chain(b));
-    let extent = (hi - lo).max_element();
+    let extent = extent(a.iter().chain(b), period);
     if extent == 0.0 {
         return 0.0;
     }
@@ -411,8 +398,8 @@ pub fn min_distance_between(a: &[DVec3], b: &[DVec3]) -> f64 {
     let spacing = (path(a) + path(b)) / (a.len() + b.len() - 2).max(1) as f64;
     let mut s = spacing.max(extent / MAX_CELLS_PER_AXIS);
     loop {
-        let Some(grid) = CellList::new(b, s) else {
-            return min_distance_between_exhaustive(a, b);
+        let Some(grid) = CellList::new(b, s, period) else {
+            return min_distance_between_exhaustive(a, b, period);
         };
         let m = a
             .par_iter()
@@ -420,14 +407,14 @@ pub fn min_distance_between(a: &[DVec3], b: &[DVec3]) -> f64 {
                 let mut m = f64::INFINITY;
                 for c in grid.neighbours(grid.key(p)) {
                     for &j in grid.members(c) {
-                        m = m.min(p.distance_squared(b[j]));
+                        m = m.min(distance_squared(p, b[j], period));
                     }
                 }
                 m
             })
             .reduce(|| f64::INFINITY, f64::min);
         // Once s spans every point, all pairs were searched.
-        if m <= s * s || s > extent {
+        if m <= s * s || s > extent || grid.covers_all() {
             return m.sqrt();
         }
         s *= 4.0;
@@ -435,97 +422,15 @@ pub fn min_distance_between(a: &[DVec3], b: &[DVec3]) -> f64 {
 }
 
 /// The O(|A| |B|) definition of [`min_distance_between`].
-pub fn min_distance_between_exhaustive(a: &[DVec3], b: &[DVec3]) -> f64 {
+pub fn min_distance_between_exhaustive(a: &[DVec3], b: &[DVec3], period: Period) -> f64 {
     a.par_iter()
         .map(|&p| {
             b.iter()
-                .map(|&q| p.distance_squared(q))
+                .map(|&q| distance_squared(p, q, period))
                 .fold(f64::INFINITY, f64::min)
         })
         .reduce(|| f64::INFINITY, f64::min)
         .sqrt()
-}
-
-pub(super) fn bounds<'a>(points: impl Iterator<Item = &'a DVec3>) -> (DVec3, DVec3) {
-    points.fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    )
-}
-
-/// Points binned in a uniform grid of cubes: `order` lists point indices
-/// grouped by cube, `cells` the occupied cubes (key, start, end) sorted by
-/// key, so a cube is found by binary search and the layout, hence every
-/// loop over it, is the same on every run.
-pub(super) struct CellList {
-    origin: DVec3,
-    side: f64,
-    pub(super) cells: Vec<([i64; 3], usize, usize)>,
-    order: Vec<usize>,
-}
-
-impl CellList {
-    /// Cubes of side `reach` · (1 + margin), so that pairs at computed
-    /// distance ≤ `reach` are in adjacent cubes; `None` when that many
-    /// cubes per axis would break the rounding argument of [`CELL_MARGIN`].
-    pub(super) fn new(x: &[DVec3], reach: f64) -> Option<CellList> {
-        let side = reach * (1.0 + CELL_MARGIN);
-        let (lo, hi) = bounds(x.iter());
-        let extent = (hi - lo).max_element();
-        if !(side > 0.0 && extent / side <= MAX_CELLS_PER_AXIS) {
-            return None;
-        }
-        let mut grid = CellList {
-            origin: lo,
-            side,
-            cells: Vec::new(),
-            order: Vec::new(),
-        };
-        let mut keyed: Vec<([i64; 3], usize)> = x
-            .par_iter()
-            .enumerate()
-            .map(|(i, &p)| (grid.key(p), i))
-            .collect();
-        // Keys with their index are distinct: the unstable sort is deterministic.
-        keyed.par_sort_unstable();
-        grid.order = keyed.iter().map(|&(_, i)| i).collect();
-        let mut start = 0;
-        for k in 1..=keyed.len() {
-            if k == keyed.len() || keyed[k].0 != keyed[start].0 {
-                grid.cells.push((keyed[start].0, start, k));
-                start = k;
-            }
-        }
-        Some(grid)
-    }
-
-    /// The cube of `p`; cubes beyond the grid's points just hold nothing.
-    pub(super) fn key(&self, p: DVec3) -> [i64; 3] {
-        let c = ((p - self.origin) / self.side).floor();
-        // Saturating casts: a far query point gets a far (empty) key.
-        [c.x as i64, c.y as i64, c.z as i64]
-    }
-
-    pub(super) fn members(&self, cell: usize) -> &[usize] {
-        let (_, a, b) = self.cells[cell];
-        &self.order[a..b]
-    }
-
-    /// Indices into `cells` of the occupied cubes among the 27 around `key`.
-    pub(super) fn neighbours(&self, key: [i64; 3]) -> impl Iterator<Item = usize> + '_ {
-        (-1..=1i64).flat_map(move |dz| {
-            (-1..=1i64).flat_map(move |dy| {
-                (-1..=1i64).filter_map(move |dx| {
-                    let k = [
-                        key[0].saturating_add(dx),
-                        key[1].saturating_add(dy),
-                        key[2].saturating_add(dz),
-                    ];
-                    self.cells.binary_search_by(|c| c.0.cmp(&k)).ok()
-                })
-            })
-        })
-    }
 }
 
 /// A topology change between two states of the same rod: Lk is an integer

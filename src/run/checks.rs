@@ -284,7 +284,12 @@ impl Check for SegmentPassage {
         let found = if self.before.is_empty() {
             Vec::new()
         } else {
-            contact::passages(&strands(&self.before, rods), &strands(&now, rods), 1)
+            contact::passages(
+                &strands(&self.before, rods),
+                &strands(&now, rods),
+                1,
+                Some(look.sim.scene.domain.length),
+            )
         };
         self.spare = std::mem::replace(&mut self.before, now);
         let Some(p) = found.first() else {

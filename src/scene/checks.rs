@@ -471,7 +471,11 @@ impl Scene {
             for j in i + 1..built.len() {
                 let (a, b) = (&built[i], &built[j]);
                 let c = a.delta_width.max(b.delta_width);
-                let d = crate::rod::topology::min_distance_between(&a.rod.x, &b.rod.x);
+                let d = crate::rod::topology::min_distance_between(
+                    &a.rod.x,
+                    &b.rod.x,
+                    Some(self.domain.length),
+                );
                 if d < c {
                     p.push(
                         &[&format!("rod[{i}]"), &format!("rod[{j}]")],

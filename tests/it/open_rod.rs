@@ -364,8 +364,8 @@ fn open_self_distance_and_distance_across_rods() {
     let mut rng = Rng(5);
     let x: Vec<DVec3> = (0..300).map(|_| 3.0 * rng.vec()).collect();
     for skip in [1, 5, 40] {
-        let fast = topology::self_distance(&x, skip, false);
-        let slow = topology::self_distance_exhaustive(&x, skip, false);
+        let fast = topology::self_distance(&x, skip, false, None);
+        let slow = topology::self_distance_exhaustive(&x, skip, false, None);
         assert_eq!(fast.to_bits(), slow.to_bits(), "skip {skip}");
     }
     // An open rod's two ends are far apart in index even when they touch.
@@ -375,8 +375,8 @@ fn open_self_distance_and_distance_across_rods() {
             DVec3::new(t.cos(), t.sin(), 0.0)
         })
         .collect();
-    let open = topology::self_distance(&u, 4, false);
-    let closed = topology::self_distance(&u, 4, true);
+    let open = topology::self_distance(&u, 4, false, None);
+    let closed = topology::self_distance(&u, 4, true, None);
     assert!(open < closed, "{open} {closed}");
     let rods: Vec<Vec<DVec3>> = (0..5)
         .map(|i| {
@@ -386,12 +386,12 @@ fn open_self_distance_and_distance_across_rods() {
         })
         .collect();
     let refs: Vec<&[DVec3]> = rods.iter().map(|r| r.as_slice()).collect();
-    let across = topology::min_distance_across(&refs);
+    let across = topology::min_distance_across(&refs, None);
     let mut want = f64::INFINITY;
     for i in 0..5 {
         for j in i + 1..5 {
             want = want.min(topology::min_distance_between_exhaustive(
-                &rods[i], &rods[j],
+                &rods[i], &rods[j], None,
             ));
         }
     }

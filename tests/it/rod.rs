@@ -649,7 +649,7 @@ fn twist_plus_writhe_is_ribbon_linking_number() {
         let eta = 1e-3;
         let ribbon: Vec<DVec3> = (0..l).map(|k| x[k] + eta * rod.triad[k].x_axis).collect();
         let lk_ribbon = linking_number(&x, &ribbon);
-        let md = min_distance(&x, 10);
+        let md = min_distance(&x, 10, None);
         println!(
             "seed {seed}: q={q} Tw={tw:.6} Wr={wr:.6} Tw+Wr={:.12} Lk(X, X+ηu)={lk_ribbon:.12} min dist {md:.3}",
             tw + wr
@@ -673,24 +673,24 @@ fn min_distance_finds_closest_pair() {
     let mut x = closed_curve(l, |t| r * DVec3::new(t.cos(), t.sin(), 0.0));
     // Neighbours on a regular polygon: skip excludes index distances ≤ skip.
     let chord = |d: usize| 2.0 * r * (PI * d as f64 / l as f64).sin();
-    assert!((min_distance(&x, 0) - chord(1)).abs() < 1e-13);
-    assert!((min_distance(&x, 1) - chord(2)).abs() < 1e-13);
-    assert!((min_distance(&x, 7) - chord(8)).abs() < 1e-13);
+    assert!((min_distance(&x, 0, None) - chord(1)).abs() < 1e-13);
+    assert!((min_distance(&x, 1, None) - chord(2)).abs() < 1e-13);
+    assert!((min_distance(&x, 7, None) - chord(8)).abs() < 1e-13);
     // Only antipodes have cyclic distance 50; none exceeds 50.
-    assert!((min_distance(&x, 49) - 2.0 * r).abs() < 1e-13);
-    assert_eq!(min_distance(&x, 50), f64::INFINITY);
+    assert!((min_distance(&x, 49, None) - 2.0 * r).abs() < 1e-13);
+    assert_eq!(min_distance(&x, 50, None), f64::INFINITY);
     // Pinch: points 25 and 75 (cyclic distance 50) pulled 0.3 apart above the centre.
     x[25] = DVec3::new(0.0, 0.2, 1.0);
     x[75] = DVec3::new(0.0, -0.1, 1.0);
-    assert!((min_distance(&x, 3) - 0.3).abs() < 1e-15);
-    assert!((min_distance(&x, 49) - 0.3).abs() < 1e-15);
+    assert!((min_distance(&x, 3, None) - 0.3).abs() < 1e-15);
+    assert!((min_distance(&x, 49, None) - 0.3).abs() < 1e-15);
     // The wrap-around pair (0, l-1) is a neighbour pair, not a far one.
     let mut y = closed_curve(l, |t| r * DVec3::new(t.cos(), t.sin(), 0.0));
     y[l - 1] = y[0] + DVec3::new(0.0, 0.0, 0.01);
-    assert!((min_distance(&y, 0) - 0.01).abs() < 1e-14);
+    assert!((min_distance(&y, 0, None) - 0.01).abs() < 1e-14);
     // Next: y[l-1] (≈ y[0]) to y[1], cyclic distance 2.
     let expect = (y[1] - y[l - 1]).length();
-    assert!((min_distance(&y, 1) - expect).abs() < 1e-15);
+    assert!((min_distance(&y, 1, None) - expect).abs() < 1e-15);
     assert!((expect - chord(1)).abs() < 1e-3);
 }
 
@@ -700,11 +700,11 @@ fn topology_is_deterministic() {
     let rod = smooth_random_rod(700, 42);
     let w0 = writhe(&rod.x);
     let l0 = link(&rod);
-    let m0 = min_distance(&rod.x, 5);
+    let m0 = min_distance(&rod.x, 5, None);
     for _ in 0..5 {
         assert_eq!(writhe(&rod.x).to_bits(), w0.to_bits());
         assert_eq!(link(&rod).to_bits(), l0.to_bits());
-        assert_eq!(min_distance(&rod.x, 5).to_bits(), m0.to_bits());
+        assert_eq!(min_distance(&rod.x, 5, None).to_bits(), m0.to_bits());
     }
 }
 
@@ -872,14 +872,14 @@ fn min_distance_cell_list_equals_the_definition_bitwise() {
         let l = x.len();
         for skip in [0, 1, 3, 8, 40, l / 2 - 1, l / 2] {
             let want = min_distance_by_definition(&x, skip);
-            let got = min_distance(&x, skip);
+            let got = min_distance(&x, skip, None);
             assert_eq!(
                 got.to_bits(),
                 want.to_bits(),
                 "{name}, l = {l}, skip = {skip}: {got:e} vs {want:e}"
             );
             assert_eq!(
-                ibrod::rod::topology::min_distance_exhaustive(&x, skip).to_bits(),
+                ibrod::rod::topology::min_distance_exhaustive(&x, skip, None).to_bits(),
                 want.to_bits()
             );
         }
@@ -895,7 +895,7 @@ fn min_distance_skips_non_finite_points_like_the_definition() {
     for skip in [0, 5, 149] {
         let want = min_distance_by_definition(&x, skip);
         assert_eq!(
-            min_distance(&x, skip).to_bits(),
+            min_distance(&x, skip, None).to_bits(),
             want.to_bits(),
             "skip {skip}"
         );
@@ -930,23 +930,23 @@ fn min_distance_between_equals_the_definition_bitwise() {
     cases.push(("touching", touching));
     for (name, b) in &cases {
         let want = between_by_definition(&a, b);
-        let got = min_distance_between(&a, b);
+        let got = min_distance_between(&a, b, None);
         assert_eq!(got.to_bits(), want.to_bits(), "{name}: {got:e} vs {want:e}");
         // Symmetric: the same set of squared distances.
         assert_eq!(
-            min_distance_between(b, &a).to_bits(),
+            min_distance_between(b, &a, None).to_bits(),
             want.to_bits(),
             "{name}"
         );
     }
-    assert_eq!(min_distance_between(&a, &cases[5].1), 0.0);
-    assert_eq!(min_distance_between(&a, &[]), f64::INFINITY);
+    assert_eq!(min_distance_between(&a, &cases[5].1, None), 0.0);
+    assert_eq!(min_distance_between(&a, &[], None), f64::INFINITY);
     // A copy translated by 0.05 along z: each point's own image is 0.05 away
     // (to round-off), a neighbour's image where the rod climbs is closer.
-    let d = min_distance_between(&a, &cases[1].1);
+    let d = min_distance_between(&a, &cases[1].1, None);
     assert!(d > 0.0 && d <= 0.05 + 1e-15, "{d}");
     // Far: the rods are at least |offset| - 2·(ring size ≈ 3.8) apart.
-    let d = min_distance_between(&a, &cases[2].1);
+    let d = min_distance_between(&a, &cases[2].1, None);
     assert!(d > 170.0 - 8.0 && d < 180.0, "{d}");
 }
 
@@ -986,8 +986,8 @@ fn topology_does_not_depend_on_the_thread_count() {
                 [
                     writhe(&rod.x),
                     link(&rod),
-                    min_distance(&rod.x, 8),
-                    min_distance_between(&rod.x, &other),
+                    min_distance(&rod.x, 8, None),
+                    min_distance_between(&rod.x, &other, None),
                 ]
                 .map(f64::to_bits)
             })

@@ -70,7 +70,8 @@ fn run_scene(s: &Scene, dt: f64) -> (Vec<ibrod::run::Passage>, f64) {
             closed: r.rod.closed,
         })
         .collect();
-    let gap = min_segment_distance(&strands, 1) / rods[0].delta_width;
+    let period = Some(session.sim.scene.domain.length);
+    let gap = min_segment_distance(&strands, 1, period) / rods[0].delta_width;
     (session.info.passages.clone(), gap)
 }
 
