@@ -1,6 +1,6 @@
 //! The `ibrod` command line (feature `cli`): one `Args` struct per command,
 //! each with its own `exec`, the shared backend flags, the progress display,
-//! Ctrl-C, and the printer for the library's log records. The library below
+//! the signal handlers, and the printer for the library's log records. The library below
 //! it prints nothing and gives no command-line advice; the words a user
 //! reads at a terminal are chosen here.
 
@@ -12,7 +12,7 @@ mod view;
 
 pub use backend::{BackendArgs, GpuArgs};
 
-use crate::run::Interrupted;
+use crate::run::{Control, Interrupted, StopCause};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -88,14 +88,20 @@ pub fn main() -> ExitCode {
 pub fn exit(result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        // Ctrl-C is not an error: the run can go on (exit code 130, as shells expect).
+        // A stop on a signal is not an error: the run can go on (exit code
+        // 128 + the signal's number, as shells and schedulers expect).
         Err(e) if interrupted(&e).is_some() => {
             let i = interrupted(&e).expect("checked");
+            let by = i
+                .cause
+                .signal()
+                .map(|s| format!(" by {s}"))
+                .unwrap_or_default();
             eprintln!(
-                "ibrod: interrupted at step {} (t = {} s); a checkpoint was written: continue with `ibrod resume {}`",
+                "ibrod: interrupted{by} at step {} (t = {} s); a checkpoint was written: continue with `ibrod resume {}`",
                 i.step, i.time, i.dir
             );
-            ExitCode::from(130)
+            ExitCode::from(i.cause.exit_code())
         }
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -108,16 +114,50 @@ pub fn interrupted(e: &anyhow::Error) -> Option<&Interrupted> {
     e.downcast_ref::<Interrupted>()
 }
 
-/// Set by Ctrl-C; the time loop checkpoints and stops when it sees it.
-pub static STOP: AtomicBool = AtomicBool::new(false);
+/// Set by the signal handlers; the time loop checkpoints and stops (or
+/// checkpoints and goes on) when it sees it.
+pub static CONTROL: Control = Control::new();
 
-/// Ctrl-C sets STOP; a second Ctrl-C (while the checkpoint is written)
-/// exits at once.
-pub fn catch_ctrlc() {
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
+/// While a time loop runs: a repeated stop signal is then ignored, since
+/// the loop is about to write (or is writing) the checkpoint the first one
+/// asked for. Outside it (set-up) a second signal ends the process at once.
+static IN_LOOP: AtomicBool = AtomicBool::new(false);
+
+/// Mark the time loop as running while `f` runs.
+pub fn in_loop<T>(f: impl FnOnce() -> T) -> T {
+    IN_LOOP.store(true, Ordering::SeqCst);
+    let out = f();
+    IN_LOOP.store(false, Ordering::SeqCst);
+    out
+}
+
+/// SIGINT (Ctrl-C) and SIGTERM (kill, Slurm, container runtimes) alike:
+/// checkpoint after the current step and stop. SIGUSR1 (a batch
+/// scheduler's warning before a time limit, `sbatch --signal=USR1@60`):
+/// checkpoint after the current step and go on. Installed before a run's
+/// set-up, so a signal during it stops the run at step 0 with a checkpoint.
+pub fn catch_signals() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let stop = |signal: i32, cause: StopCause| {
+            // SAFETY: the handler only touches atomics and, on a second
+            // signal outside the time loop, calls `_exit`; both are
+            // async-signal-safe.
+            let _ = unsafe {
+                signal_hook::low_level::register(signal, move || {
+                    if !CONTROL.stop(cause) && !IN_LOOP.load(Ordering::SeqCst) {
+                        signal_hook::low_level::exit(i32::from(cause.exit_code()));
+                    }
+                })
+            };
+        };
+        stop(signal_hook::consts::SIGINT, StopCause::Sigint);
+        stop(signal_hook::consts::SIGTERM, StopCause::Sigterm);
+        #[cfg(unix)]
+        // SAFETY: one atomic store.
+        let _ = unsafe {
+            signal_hook::low_level::register(signal_hook::consts::SIGUSR1, || CONTROL.checkpoint())
+        };
     });
 }
 

@@ -1,6 +1,6 @@
 //! `ibrod run` and `ibrod resume`, and the time loop's display they share.
 
-use super::{BackendArgs, GpuArgs, STOP, catch_ctrlc, stamped};
+use super::{BackendArgs, CONTROL, GpuArgs, catch_signals, in_loop, stamped};
 use crate::fluid::BackendKind;
 use crate::output::slug;
 use crate::run::{Ending, Progress};
@@ -23,10 +23,10 @@ pub struct RunArgs {
     #[command(flatten)]
     backend: BackendArgs,
     /// Stop at this simulated time (s) instead of the scene's time.end.
-    #[arg(long, conflicts_with = "steps")]
+    #[arg(long, conflicts_with = "steps", allow_negative_numbers = true)]
     end: Option<f64>,
     /// Take exactly this many steps.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     steps: Option<u64>,
     /// Write into a non-empty output directory.
     #[arg(long)]
@@ -35,6 +35,7 @@ pub struct RunArgs {
 
 impl RunArgs {
     pub fn exec(self) -> Result<()> {
+        catch_signals();
         let (key, scene) = Scene::load(&self.scene)?;
         let steps = match (self.steps, self.end) {
             (Some(n), _) => {
@@ -83,6 +84,7 @@ impl ResumeArgs {
     /// Continue a stopped run from its newest intact checkpoint, appending
     /// to the same outputs.
     pub fn exec(self) -> Result<()> {
+        catch_signals();
         let mut session = Session::resume(&self.dir, self.backend, &self.gpu.options())?;
         for n in &session.notes {
             eprintln!("warning: {n}");
@@ -101,9 +103,9 @@ impl ResumeArgs {
 }
 
 /// The time loop to the session's end step, with a progress bar (or log
-/// lines) and Ctrl-C handling, and the lines that say how it ended.
+/// lines) and the signals' stops and checkpoints, and the lines that say
+/// how it ended.
 fn drive(session: &mut Session) -> Result<()> {
-    catch_ctrlc();
     let end_step = session.info.end_step;
     let first = session.sim.step;
     let interactive = std::io::stderr().is_terminal();
@@ -134,7 +136,7 @@ fn drive(session: &mut Session) -> Result<()> {
             );
         }
     };
-    let outcome = session.run(&STOP, &mut report);
+    let outcome = in_loop(|| session.run(&CONTROL, &mut report));
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

@@ -1,6 +1,6 @@
 //! The commands built on many runs: bench, converge, sweep, check-dt.
 
-use super::{BackendArgs, GpuArgs, STOP, catch_ctrlc, interrupted, stamped};
+use super::{BackendArgs, CONTROL, GpuArgs, catch_signals, in_loop, interrupted, stamped};
 use crate::fluid::{Advection, BackendKind, delta::KernelShape};
 use crate::run::Progress;
 use crate::scene::Scene;
@@ -14,17 +14,27 @@ pub struct BenchArgs {
     #[command(flatten)]
     backend: BackendArgs,
     /// Grid sizes N (N³ cells), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "32,64")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "32,64",
+        allow_negative_numbers = true
+    )]
     cells: Vec<usize>,
     /// Rod points per size, comma separated (default: 100·N/32, as in the paper's Table 3).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     points: Vec<usize>,
     /// Rings per scene, comma separated: each size is measured with each
     /// count (rings on a lattice, each of radius ≤ 0.3·L/m, the same Δs).
-    #[arg(long, value_delimiter = ',', default_value = "1")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1",
+        allow_negative_numbers = true
+    )]
     rings: Vec<usize>,
     /// Timed steps per size (after 3 warm-up steps).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
     steps: usize,
     /// Also write the results as JSON.
     #[arg(long)]
@@ -58,14 +68,19 @@ impl BenchArgs {
 #[derive(clap::Args)]
 pub struct ConvergeArgs {
     /// Grid sizes N (N³ cells), comma separated, each double the previous (16, 32, 64, 128, 256).
-    #[arg(long, value_delimiter = ',', default_value = "32,64,128")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "32,64,128",
+        allow_negative_numbers = true
+    )]
     rungs: Vec<usize>,
     /// Compare the velocity fields at this simulated time (s); the paper uses 40.
-    #[arg(long, default_value_t = 40.0)]
+    #[arg(long, default_value_t = 40.0, allow_negative_numbers = true)]
     end: f64,
     /// Also compare at these earlier times (s), comma separated and increasing (e.g. 10,20,30): a one-time
     /// difference means little when the rungs' rings are at different stages of their motion.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     at: Vec<f64>,
     /// Backends, comma separated: each runs the whole ladder (e.g. cpu,gpu).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "auto")]
@@ -73,7 +88,7 @@ pub struct ConvergeArgs {
     #[command(flatten)]
     gpu: GpuArgs,
     /// Physical δ width c for every rung (default: the scenes' h₆₄; use 0.3125 with a 16³ rung).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     delta_width: Option<f64>,
     /// φ of the δ kernel on rungs where c = h/2 (the 4-point φ breaks (37)-(38) there; the hat keeps them).
     #[arg(long, value_enum, default_value = "four-point")]
@@ -83,7 +98,7 @@ pub struct ConvergeArgs {
     advection: Advection,
     /// Lift every rung's ring out of its plane by A sin(2s/r0), cm: a seed of the figure-eight mode larger
     /// than the discretisation's own, so the rungs leave the circle together (the paper's ring has none).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     bend_perturbation: Option<f64>,
     /// Skip the f32 GPU against f64 CPU comparison on the coarsest rung.
     #[arg(long)]
@@ -130,13 +145,13 @@ pub struct SweepArgs {
     #[arg(default_value = "quick")]
     scene: String,
     /// Intrinsic twists p: e.g. 1..7 or 2,3,5.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     twists: Option<String>,
     /// Twist-to-bend modulus ratios a3/a: e.g. 1/3,2/3,1,3/2.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     twist_ratio: Option<String>,
     /// Perturbation amplitudes ε: e.g. 0.1,0.2,0.3,0.4.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     perturbation: Option<String>,
     /// Any numeric scene key by its path, and its values: e.g.
     /// `--set rod.0.clamp.0.spin=0.5,1,2,4` or `--set fluid.viscosity=0.005,0.01`
@@ -144,7 +159,7 @@ pub struct SweepArgs {
     #[arg(long = "set", value_name = "KEY=LIST")]
     set: Vec<String>,
     /// Simulated time of every case (default: the scene's time.end).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     end: Option<f64>,
     /// Output directory (default: ./runs/sweep-<scene>); a sweep there is continued.
     #[arg(long)]
@@ -193,7 +208,7 @@ impl SweepArgs {
         let axes = self.axes(sets)?;
         let plan = sweep::Plan::new(&key, scene, axes, self.end)?;
         let dir = self.out.clone().unwrap_or_else(|| sweep::default_dir(&key));
-        catch_ctrlc();
+        catch_signals();
         println!(
             "ibrod: sweep of '{key}', {} case(s) to t = {} s, writing to {}",
             plan.cases().len(),
@@ -208,7 +223,7 @@ impl SweepArgs {
             }
         };
         let backend = self.backend.backend();
-        match sweep::run(&plan, &dir, &backend, self.force, &STOP, &mut progress) {
+        match in_loop(|| sweep::run(&plan, &dir, &backend, self.force, &CONTROL, &mut progress)) {
             Ok(summary) => {
                 print!("{}", sweep::report(&summary, &dir));
                 let stopped: Vec<&str> = summary
@@ -245,10 +260,10 @@ pub struct CheckDtArgs {
     #[arg(default_value = "quick")]
     scene: String,
     /// Steps per trial.
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = 400, allow_negative_numbers = true)]
     steps: u64,
     /// Bisections of the stable/unstable bracket.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
     refine: u32,
     #[command(flatten)]
     backend: BackendArgs,

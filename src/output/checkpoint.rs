@@ -308,7 +308,11 @@ impl crate::run::Writer for Checkpoints {
 
     fn write(&mut self, run: &crate::run::Run<'_>) -> Result<()> {
         let path = write(&self.run, &run.sim.checkpoint()?)?;
-        if run.moment == crate::run::Moment::Stop(crate::run::StopKind::Interrupt) {
+        if matches!(
+            run.moment,
+            crate::run::Moment::Stop(crate::run::StopKind::Interrupt)
+                | crate::run::Moment::Checkpoint(_)
+        ) {
             // Beside the interrupt message, not in the results on stdout.
             log::info!(target: "stderr", "ibrod: wrote {}", path.display());
         }

@@ -4,6 +4,7 @@
 //! `run`, and `session` assembles the two.
 
 pub mod checks;
+pub mod control;
 pub mod info;
 pub mod row;
 pub mod runner;
@@ -12,6 +13,7 @@ pub mod simulation;
 pub mod state;
 
 pub use checks::{Blowup, Check, Verdict};
+pub use control::{Control, StopCause};
 pub use info::{Crossing, Passage, RunInfo, RunStatus};
 pub use row::{ClampRow, Diagnostics, RodRow};
 pub use runner::{Begin, Ending, Interrupted, Outcome, Progress, Run, Runner, Writer};

@@ -3,23 +3,31 @@
 //! once for all writers.
 
 use super::checks::{Blowup, Check, Look, Verdict};
+use super::control::{Control, StopCause};
 use super::info::{RunInfo, RunStatus, now};
 use super::row::Diagnostics;
 use super::schedule::{Moment, Schedule, StopKind};
 use super::simulation::{Simulation, StepReport};
 use anyhow::{Context, Result};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// The user interrupted the run (Ctrl-C); a checkpoint was written in
-/// `dir`. How to go on is the caller's to say (the command line names
-/// `ibrod resume`, Python `Simulation.resume`).
+/// The run was asked to stop (Ctrl-C, a signal, the driving program); a
+/// checkpoint was written in `dir`. How to go on is the caller's to say
+/// (the command line names `ibrod resume`, Python `Simulation.resume`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("interrupted at step {step} (t = {time} s); a checkpoint was written in {dir}")]
+#[error("interrupted{} at step {step} (t = {time} s); a checkpoint was written in {dir}", by(*.cause))]
 pub struct Interrupted {
     pub step: u64,
     pub time: f64,
     pub dir: String,
+    pub cause: StopCause,
+}
+
+fn by(cause: StopCause) -> String {
+    cause
+        .signal()
+        .map(|s| format!(" by {s}"))
+        .unwrap_or_default()
 }
 
 /// What a writer is shown.
@@ -129,7 +137,7 @@ impl Runner {
         sim: &mut Simulation,
         info: &mut RunInfo,
         end_step: u64,
-        stop: &AtomicBool,
+        control: &Control,
         progress: &mut dyn FnMut(&Progress),
     ) -> Outcome {
         let start = Instant::now();
@@ -138,7 +146,7 @@ impl Runner {
         info.status = RunStatus::Running;
         let ending = match self.open(sim, info) {
             Err(e) => Ending::Failed(e),
-            Ok(()) => self.steps(sim, info, end_step, stop, progress),
+            Ok(()) => self.steps(sim, info, end_step, control, progress),
         };
         self.begin = Begin::Continuing;
         let wall = start.elapsed().as_secs_f64();
@@ -230,15 +238,16 @@ impl Runner {
         sim: &mut Simulation,
         info: &mut RunInfo,
         end_step: u64,
-        stop: &AtomicBool,
+        control: &Control,
         progress: &mut dyn FnMut(&Progress),
     ) -> Ending {
         while sim.step < end_step {
-            if stop.load(Ordering::SeqCst) {
+            if let Some(cause) = control.stop_requested() {
                 let i = Interrupted {
                     step: sim.step,
                     time: sim.time(),
                     dir: self.dir_label.clone(),
+                    cause,
                 };
                 return match self.write(sim, info, None, Moment::Stop(StopKind::Interrupt)) {
                     Ok(()) => Ending::Interrupted(i),
@@ -272,6 +281,14 @@ impl Runner {
                 return self.blow_up(sim, info, row.as_ref(), b);
             }
             if let Err(e) = self.write(sim, info, row.as_ref(), moment) {
+                return Ending::Failed(e);
+            }
+            // After the step's own writes, so a checkpoint due anyway is
+            // not written twice in one step.
+            if control.take_checkpoint()
+                && !self.written_at(moment)
+                && let Err(e) = self.write(sim, info, None, Moment::Checkpoint(sim.step))
+            {
                 return Ending::Failed(e);
             }
             progress(&Progress {
@@ -333,6 +350,16 @@ impl Runner {
             Ok(()) => Ending::Stopped(b),
             Err(e) => Ending::Failed(e.context(b.to_string())),
         }
+    }
+
+    /// Whether the writers due at a requested checkpoint already ran at
+    /// `moment` (the checkpoint of this step exists).
+    fn written_at(&self, moment: Moment) -> bool {
+        self.writers
+            .iter()
+            .map(|w| w.schedule())
+            .filter(|s| s.due(Moment::Checkpoint(0)))
+            .all(|s| s.due(moment))
     }
 
     fn write(

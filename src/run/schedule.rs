@@ -23,6 +23,8 @@ pub enum Moment {
     End(u64),
     /// The run stops early at the current step.
     Stop(StopKind),
+    /// A checkpoint was asked for (SIGUSR1) after this step; the run goes on.
+    Checkpoint(u64),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -32,6 +34,8 @@ pub struct Schedule {
     pub at_start: bool,
     pub at_end: bool,
     pub on_blowup: bool,
+    /// On an interrupt and on a requested checkpoint: what a run needs to
+    /// be continued.
     pub on_interrupt: bool,
 }
 
@@ -68,7 +72,7 @@ impl Schedule {
             Moment::Step(s) => every(s),
             Moment::End(s) => self.at_end || every(s),
             Moment::Stop(StopKind::Blowup) => self.on_blowup,
-            Moment::Stop(StopKind::Interrupt) => self.on_interrupt,
+            Moment::Stop(StopKind::Interrupt) | Moment::Checkpoint(_) => self.on_interrupt,
             Moment::Stop(StopKind::WriteFailure) => false,
         }
     }

@@ -6,13 +6,13 @@ use ibrod::fluid::BackendKind;
 use ibrod::output::Diagnostics;
 use ibrod::output::diagnostics::{DiagnosticsCsv, RodRow};
 use ibrod::run::checks::{self, Check, Look, Verdict};
+use ibrod::run::{Control, StopCause};
 use ibrod::run::{Ending, Moment, Run, RunStatus, Schedule, Simulation, StepReport, Writer};
 use ibrod::scene::Scene;
 use ibrod::session::Session;
 use std::cell::RefCell;
 use std::path::Path;
 use std::rc::Rc;
-use std::sync::atomic::AtomicBool;
 
 use crate::common;
 
@@ -369,8 +369,19 @@ fn an_interrupt_writes_a_checkpoint_and_can_be_resumed() {
     let tmp = tempfile::tempdir().unwrap();
     let mut s = session_in(tmp.path(), "");
     s.run_quietly(4).into_result().unwrap();
-    let outcome = s.run(&AtomicBool::new(true), &mut |_| {});
-    assert!(matches!(outcome.ending, Ending::Interrupted(ref i) if i.step == 4));
+    let control = Control::new();
+    assert!(control.stop(StopCause::Sigterm));
+    // A repeated signal keeps the first cause and the stop it asked for.
+    assert!(!control.stop(StopCause::Sigint));
+    let outcome = s.run(&control, &mut |_| {});
+    assert!(
+        matches!(outcome.ending, Ending::Interrupted(ref i) if i.step == 4 && i.cause == StopCause::Sigterm)
+    );
+    assert!(
+        s.info.status.to_string().contains("by SIGTERM at step 4"),
+        "{}",
+        s.info.status
+    );
     assert!(tmp.path().join("checkpoints/00000004.ckpt").exists());
     assert!(s.info.status.to_string().starts_with("interrupted: "));
     drop(s);
@@ -385,6 +396,27 @@ fn an_interrupt_writes_a_checkpoint_and_can_be_resumed() {
     );
     // Step 4 ended the first call (a run to step 4), so it has its row.
     assert_eq!(rows_of(&tmp.path().join("diagnostics.csv")), [0, 4, 5, 10]);
+}
+
+#[test]
+fn a_requested_checkpoint_is_written_after_the_current_step_and_the_run_goes_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut s = session_in(tmp.path(), "");
+    let control = Control::new();
+    let outcome = s.run(&control, &mut |p| {
+        if p.step == 3 {
+            control.checkpoint();
+        }
+    });
+    assert!(outcome.is_completed(), "{:?}", outcome.ending);
+    assert!(tmp.path().join("checkpoints/00000004.ckpt").exists());
+    assert!(s.info.status == "completed");
+    let all = ibrod::output::checkpoint::list(tmp.path());
+    assert_eq!(
+        all.len(),
+        1,
+        "checkpoint_every = 0: only the asked one, {all:?}"
+    );
 }
 
 #[test]

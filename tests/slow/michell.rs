@@ -1,8 +1,8 @@
 //! Michell's stability boundary on a 32³ grid, by a sweep of p.
 
+use ibrod::run::Control;
 use ibrod::scene::Scene;
 use ibrod::studies::sweep::{Axis, Param, Plan, State};
-use std::sync::atomic::AtomicBool;
 
 use crate::common;
 
@@ -35,7 +35,7 @@ fn michell_boundary_at_32() {
         &dir,
         &ibrod::fluid::Backend::cpu(),
         false,
-        &AtomicBool::new(false),
+        &Control::new(),
         &mut |_, _| {},
     )
     .unwrap();
@@ -124,7 +124,7 @@ fn michell_boundary_at_32() {
         &dir,
         &ibrod::fluid::Backend::cpu(),
         false,
-        &AtomicBool::new(false),
+        &Control::new(),
         &mut |_, _| panic!("a completed case must not run again"),
     )
     .unwrap();

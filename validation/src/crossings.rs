@@ -14,11 +14,11 @@ use ibrod::fluid::Backend;
 use ibrod::fluid::delta::KernelShape;
 use ibrod::output::{files_by_step, read_rod_csv};
 use ibrod::rod::contact::{Strand, min_segment_distance};
+use ibrod::run::Control;
 use ibrod::scene::Scene;
 use ibrod::studies::sweep::{self, CaseResult};
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 /// One run: a key (its directory), what it changes, and the change.
 struct Case {
@@ -174,7 +174,7 @@ fn run_case(base: &Scene, case: &Case, work: &Path, backend: &Backend) -> Result
         scene.time.end,
         dir.display()
     );
-    let stop = AtomicBool::new(false);
+    let stop = Control::new();
     let mut last = std::time::Instant::now();
     let mut progress = |p: &ibrod::run::Progress| {
         if last.elapsed().as_secs_f64() >= 30.0 {
@@ -232,7 +232,11 @@ fn run_case(base: &Scene, case: &Case, work: &Path, backend: &Backend) -> Result
         .filter(|(step, _)| *step > 0)
         .filter_map(|(step, path)| {
             let (x, _) = read_rod_csv(&path).ok()?;
-            let d = min_segment_distance(&[Strand { x: &x, closed }], skip);
+            let d = min_segment_distance(
+                &[Strand { x: &x, closed }],
+                skip,
+                Some(resolved.domain.length),
+            );
             Some((d / c, step as f64 * scene.time.dt))
         })
         .min_by(|a, b| a.0.total_cmp(&b.0));

@@ -3,7 +3,7 @@
 //! VALIDATION.md and its pictures.
 
 use clap::Parser;
-use ibrod::cli::{BackendArgs, STOP, catch_ctrlc, interrupted};
+use ibrod::cli::{BackendArgs, CONTROL, catch_signals, in_loop, interrupted};
 use ibrod_validation::budget::Budget;
 use ibrod_validation::validate::{self, Paths};
 use std::path::PathBuf;
@@ -52,8 +52,8 @@ impl Args {
             println!("ibrod: wrote section {name} of {}", paths.report.display());
             return Ok(());
         }
-        catch_ctrlc();
-        match validate::run(&paths, &budget, &backend, &STOP) {
+        catch_signals();
+        match in_loop(|| validate::run(&paths, &budget, &backend, &CONTROL)) {
             Ok(_) => {
                 println!("ibrod: wrote {}", paths.report.display());
                 Ok(())

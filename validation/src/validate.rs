@@ -17,13 +17,13 @@ use anyhow::{Context, Result, bail};
 use ibrod::fluid::{Backend, BackendKind};
 use ibrod::output::{files_by_step, read_rod_csv};
 use ibrod::render::{Frame, Renderer, RodView};
+use ibrod::run::Control;
 use ibrod::run::Progress;
 use ibrod::scene::Scene;
 use ibrod::studies::converge;
 use ibrod::studies::sweep::{self, Axis, CaseResult, Final, Param, Plan, State};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Where things go.
@@ -64,7 +64,7 @@ struct Ctx<'a> {
     paths: &'a Paths,
     budget: &'a Budget,
     backend: &'a Backend,
-    stop: &'a AtomicBool,
+    stop: &'a Control,
     /// Every run: (name, case).
     runs: Vec<(String, CaseResult)>,
     /// One line per check for the summary at the top: (agrees with the
@@ -181,7 +181,7 @@ impl Ctx<'_> {
 }
 
 /// Run every study and write the report. Returns the report's text.
-pub fn run(paths: &Paths, budget: &Budget, backend: &Backend, stop: &AtomicBool) -> Result<String> {
+pub fn run(paths: &Paths, budget: &Budget, backend: &Backend, stop: &Control) -> Result<String> {
     std::fs::create_dir_all(&paths.work)
         .with_context(|| format!("cannot create {}", paths.work.display()))?;
     std::fs::create_dir_all(&paths.images)
