@@ -6,6 +6,7 @@ use crate::fluid::gpu::fluid::FftKind;
 use crate::fluid::{Backend, BackendKind, FluidBackend, GpuOptions};
 use crate::output::{RunDir, checkpoint, diagnostics, run_json, writers};
 use crate::run::checks::{self, Check};
+use crate::run::control::Control;
 use crate::run::info::RunInfo;
 use crate::run::runner::{Begin, Outcome, Progress, Runner, Writer};
 use crate::run::schedule::Schedule;
@@ -13,7 +14,6 @@ use crate::run::simulation::Simulation;
 use crate::scene::Scene;
 use anyhow::Result;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 pub struct Session {
     pub sim: Simulation,
@@ -102,7 +102,11 @@ impl Session {
         info.precision = Some(sim.backend.precision());
         info.adapter = sim.backend.adapter();
         info.resumed_at.push(step);
-        let last_row = diagnostics::last_row_until(&run_dir.join("diagnostics.csv"), step);
+        let last_row = diagnostics::last_row_until(
+            &run_dir.join("diagnostics.csv"),
+            &sim.diagnostics_header(),
+            step,
+        )?;
         let (writers, warnings) = writers::for_scene(&sim.scene, &run_dir)?;
         warn_all(&mut info, warnings);
         let runner = Runner {
@@ -166,12 +170,12 @@ impl Session {
         self.runner.checks.push(c);
     }
 
-    /// Run to the end step the session was opened with (Ctrl-C through
-    /// `stop`).
-    pub fn run(&mut self, stop: &AtomicBool, progress: &mut dyn FnMut(&Progress)) -> Outcome {
+    /// Run to the end step the session was opened with (stops and
+    /// checkpoints asked through `control`).
+    pub fn run(&mut self, control: &Control, progress: &mut dyn FnMut(&Progress)) -> Outcome {
         let end = self.end_step;
         self.runner
-            .run(&mut self.sim, &mut self.info, end, stop, progress)
+            .run(&mut self.sim, &mut self.info, end, control, progress)
     }
 
     /// Advance to `step` with no Ctrl-C and no progress report; may be
@@ -181,7 +185,7 @@ impl Session {
             &mut self.sim,
             &mut self.info,
             step,
-            &AtomicBool::new(false),
+            &Control::new(),
             &mut |_| {},
         )
     }
@@ -198,6 +202,15 @@ fn belongs_to(h: &checkpoint::Header, info: &RunInfo, dir: &Path) -> Result<()> 
              move the foreign checkpoint away or resume the run it belongs to",
             dir.display(),
             diff.join(", ")
+        );
+    }
+    if h.step > info.end_step {
+        anyhow::bail!(
+            "the newest checkpoint in {} holds step {}, past this run's end at step {} (run.json's end_step): \
+             it is not from this run; move it away to resume from the one before",
+            dir.display(),
+            h.step,
+            info.end_step
         );
     }
     if let Some(p) = info.precision

@@ -2,7 +2,7 @@
 
 use super::RunDir;
 use crate::run::{Run, Schedule, Writer};
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -198,21 +198,107 @@ fn row_of<'a>(d: &'a mut Diagnostics, name: &str) -> &'a mut RodRow {
     d.rods.last_mut().expect("just pushed")
 }
 
-/// The last row of `csv` at or before `step` (what a resumed run continues from).
-pub fn last_row_until(csv: &Path, step: u64) -> Option<Diagnostics> {
-    let text = fs::read_to_string(csv).ok()?;
-    // Fields exactly as written (no quoting, no trimming); a torn row has
-    // too few and is skipped, like any row that does not parse.
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .quoting(false)
-        .from_reader(text.as_bytes());
-    let mut rows = reader.records().map_while(Result::ok);
-    let header = rows.next()?;
-    rows.filter_map(|r| Diagnostics::parse(&header, &r))
-        .take_while(|d| d.step <= step)
-        .last()
+/// diagnostics.csv as a resumed run finds it: the rows a completed step
+/// wrote, checked against the header this scene writes.
+struct Existing {
+    /// Complete rows in file order, with their steps.
+    rows: Vec<(u64, String)>,
+    /// The file's header lacked the clamp columns its rows have (written
+    /// before the header named them); the rows are intact.
+    repaired: bool,
+    /// A last line without its newline: the process died while writing it.
+    torn: bool,
+}
+
+/// Read `path` for a resume by a scene whose header is `expected`. Nothing
+/// is dropped here: a row that does not fit the header is an error naming
+/// its line (the file was edited, or is another scene's), so the user
+/// decides, and a resume never silently deletes history.
+fn read_existing(path: &Path, expected: &str) -> Result<Existing> {
+    let text =
+        fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let torn = !text.is_empty() && !text.ends_with('\n');
+    let mut lines: Vec<&str> = text.lines().collect();
+    if torn {
+        lines.pop();
+    }
+    let Some((&header, body)) = lines.split_first() else {
+        return Ok(Existing {
+            rows: Vec::new(),
+            repaired: false,
+            torn,
+        });
+    };
+    let columns = expected.split(',').count();
+    let repaired = header != expected;
+    if repaired && header != without_clamps(expected) {
+        bail!(
+            "{}: its header '{}' is not the one this scene writes ('{}'); the file is another scene's or \
+             was edited: move it away to resume without it",
+            path.display(),
+            excerpt(header),
+            excerpt(expected)
+        );
+    }
+    let mut rows = Vec::with_capacity(body.len());
+    for (i, line) in body.iter().enumerate() {
+        let fields = line.split(',').count();
+        let step = line.split(',').next().and_then(|v| v.parse::<u64>().ok());
+        match step {
+            Some(step) if fields == columns => rows.push((step, line.to_string())),
+            _ => bail!(
+                "{} line {}: {fields} fields where the header names {columns} (or no step first): \
+                 the file was edited or is damaged; fix or move it away to resume",
+                path.display(),
+                i + 2
+            ),
+        }
+    }
+    Ok(Existing {
+        rows,
+        repaired,
+        torn,
+    })
+}
+
+/// The header as runs before the clamp columns were named wrote it.
+fn without_clamps(header: &str) -> String {
+    header
+        .split(',')
+        .filter(|k| !k.rsplit_once('.').map_or(*k, |x| x.1).starts_with("clamp"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// At most 120 characters of a line, for an error message.
+fn excerpt(s: &str) -> String {
+    let mut e: String = s.chars().take(120).collect();
+    if e.len() < s.len() {
+        e.push('…');
+    }
+    e
+}
+
+/// The last row of `csv` at or before `step` (what a resumed run continues
+/// from), read as a scene with header `header` writes it; None when the
+/// file has no such row or is missing.
+pub fn last_row_until(csv: &Path, header: &str, step: u64) -> Result<Option<Diagnostics>> {
+    if !csv.exists() {
+        return Ok(None);
+    }
+    let existing = read_existing(csv, header)?;
+    let names = csv::StringRecord::from(header.split(',').collect::<Vec<_>>());
+    Ok(existing
+        .rows
+        .iter()
+        .take_while(|(s, _)| *s <= step)
+        .filter_map(|(_, line)| {
+            Diagnostics::parse(
+                &names,
+                &csv::StringRecord::from(line.split(',').collect::<Vec<_>>()),
+            )
+        })
+        .last())
 }
 
 /// Writes the runner's diagnostic rows, each flushed as it is written.
@@ -253,33 +339,37 @@ impl Writer for DiagnosticsCsv {
         Ok(())
     }
 
-    /// Rows of later steps (written after the checkpoint, before the stop)
-    /// are dropped, and a torn last line (killed mid-write) too, so the
-    /// resumed run appends without duplicates or gaps.
+    /// Every row up to the checkpoint's step is kept. Rows of later steps
+    /// (written after the checkpoint, before the stop) are dropped and said
+    /// so: the resumed run writes them again from the same state; a torn
+    /// last line (killed mid-write) too.
     fn resume(&mut self, run: &Run<'_>) -> Result<()> {
         let step = run.sim.step;
-        let text = fs::read_to_string(&self.path)
-            .with_context(|| format!("cannot read {}", self.path.display()))?;
-        let mut lines = text.lines();
-        let header = lines.next().unwrap_or_default();
-        let expected = run.sim.diagnostics_header();
-        if header != expected {
-            anyhow::bail!(
-                "{}: unexpected header '{header}' (this scene writes '{expected}')",
+        let header = run.sim.diagnostics_header();
+        let existing = read_existing(&self.path, &header)?;
+        let (kept, later): (Vec<_>, Vec<_>) =
+            existing.rows.into_iter().partition(|(s, _)| *s <= step);
+        if existing.repaired {
+            log::warn!(
+                "{}: its header lacked the clamp columns its rows have; rewritten with them",
                 self.path.display()
             );
         }
-        let columns = header.split(',').count();
-        let mut kept = format!("{header}\n");
-        for line in lines {
-            let keep = matches!(line.split(',').next().and_then(|v| v.parse::<u64>().ok()), Some(s) if s <= step)
-                && line.split(',').count() == columns;
-            if keep {
-                kept.push_str(line);
-                kept.push('\n');
-            }
+        if !later.is_empty() {
+            log::warn!(
+                "{}: {} row(s) after step {step} (the checkpoint) are recomputed by the resumed run",
+                self.path.display(),
+                later.len()
+            );
         }
-        super::write_atomically(&self.path, |w| Ok(w.write_all(kept.as_bytes())?))?;
+        if existing.repaired || existing.torn || !later.is_empty() {
+            let mut text = format!("{header}\n");
+            for (_, line) in &kept {
+                text.push_str(line);
+                text.push('\n');
+            }
+            super::write_atomically(&self.path, |w| Ok(w.write_all(text.as_bytes())?))?;
+        }
         let file = fs::OpenOptions::new().append(true).open(&self.path)?;
         self.file = Some(BufWriter::new(file));
         self.last = Some(step);

@@ -71,7 +71,7 @@ impl SimRod {
     }
 
     /// This rod's diagnostic columns.
-    fn row(&self) -> RodRow {
+    fn row(&self, period: f64) -> RodRow {
         let rod = &self.rod;
         let twist = topology::twist(rod);
         let writhe = topology::rod_writhe(rod);
@@ -81,7 +81,12 @@ impl SimRod {
             twist,
             writhe,
             link: rod.closed.then_some(twist + writhe),
-            min_distance: topology::self_distance(&rod.x, self.contact_skip(), rod.closed),
+            min_distance: topology::self_distance(
+                &rod.x,
+                self.contact_skip(),
+                rod.closed,
+                Some(period),
+            ),
             end_to_end: (!rod.closed).then(|| rod.end_to_end()),
             clamps: self.clamp_rows(),
         }
@@ -336,14 +341,15 @@ impl Simulation {
     pub fn diagnostics(&self) -> Diagnostics {
         let fluid = self.backend.summary();
         let h = self.scene.grid().h();
-        let rods: Vec<RodRow> = self.rods.iter().map(SimRod::row).collect();
+        let period = self.scene.domain.length;
+        let rods: Vec<RodRow> = self.rods.iter().map(|r| r.row(period)).collect();
         let own = rods
             .iter()
             .map(|r| r.min_distance)
             .fold(f64::INFINITY, f64::min);
         let across = if self.rods.len() > 1 {
             let xs: Vec<&[DVec3]> = self.rods.iter().map(|r| r.rod.x.as_slice()).collect();
-            topology::min_distance_across(&xs)
+            topology::min_distance_across(&xs, Some(period))
         } else {
             f64::INFINITY
         };
@@ -360,6 +366,10 @@ impl Simulation {
     }
 
     /// The header diagnostics.csv gets for this scene.
+    ///
+    /// The same optional parts as a row ([`SimRod::row`]): an open rod's
+    /// end-to-end column and every clamp's, so the header always names each
+    /// field the rows write.
     pub fn diagnostics_header(&self) -> String {
         let d = Diagnostics {
             rods: self
@@ -368,6 +378,7 @@ impl Simulation {
                 .map(|r| RodRow {
                     name: r.name.clone(),
                     end_to_end: (!r.rod.closed).then_some(0.0),
+                    clamps: r.clamp_rows(),
                     ..Default::default()
                 })
                 .collect(),

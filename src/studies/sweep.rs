@@ -8,8 +8,9 @@
 use crate::fluid::{Backend, BackendKind};
 use crate::output::{files_by_step, read_rod_csv};
 use crate::render::{Frame, Renderer, RodView, draw_text, text_size};
+use crate::rod::cells::{Period, distance_squared};
 use crate::rod::topology;
-use crate::run::{Ending, Progress, RunInfo, RunStatus};
+use crate::run::{Control, Ending, Progress, RunInfo, RunStatus};
 use crate::scene::Scene;
 use crate::session::Session;
 use anyhow::{Context, Result, bail, ensure};
@@ -17,7 +18,6 @@ use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 /// A parameter a sweep can vary.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -362,7 +362,7 @@ pub fn circle_deviation(x: &[DVec3]) -> f64 {
 /// by at most one (cyclically), so a plectoneme's strands wound along each
 /// other are one region and the separate touch points of a clover are
 /// several.
-pub fn contact_regions(x: &[DVec3], skip: usize, distance: f64) -> usize {
+pub fn contact_regions(x: &[DVec3], skip: usize, distance: f64, period: Period) -> usize {
     let n = x.len();
     let sep = |i: usize, j: usize| {
         let d = i.abs_diff(j);
@@ -372,7 +372,7 @@ pub fn contact_regions(x: &[DVec3], skip: usize, distance: f64) -> usize {
     let mut close = std::collections::HashSet::new();
     for i in 0..n {
         for j in i + 1..n {
-            if sep(i, j) > skip && x[i].distance(x[j]) < distance {
+            if sep(i, j) > skip && distance_squared(x[i], x[j], period) < distance * distance {
                 close.insert((i, j));
             }
         }
@@ -406,8 +406,14 @@ pub fn contact_regions(x: &[DVec3], skip: usize, distance: f64) -> usize {
 /// Classify the final centreline `x`, given |Wr| at the middle of the run
 /// (for telling a growing instability from a settled circle; None: not
 /// known, so never *growing*). `skip` and `contact_distance` are as in
-/// [`contact_regions`].
-pub fn classify(x: &[DVec3], writhe_mid: Option<f64>, skip: usize, contact_distance: f64) -> Class {
+/// [`contact_regions`]; distances are taken in the minimum image of `period`.
+pub fn classify(
+    x: &[DVec3],
+    writhe_mid: Option<f64>,
+    skip: usize,
+    contact_distance: f64,
+    period: Period,
+) -> Class {
     let deviation = circle_deviation(x);
     let writhe = topology::writhe(x);
     let state = if deviation.is_nan() || deviation >= CIRCLE_TOLERANCE {
@@ -421,10 +427,10 @@ pub fn classify(x: &[DVec3], writhe_mid: Option<f64>, skip: usize, contact_dista
     };
     Class {
         state,
-        contacts: contact_regions(x, skip, contact_distance),
+        contacts: contact_regions(x, skip, contact_distance, period),
         writhe,
         deviation,
-        min_distance: topology::min_distance(x, skip),
+        min_distance: topology::min_distance(x, skip, period),
     }
 }
 
@@ -449,13 +455,38 @@ pub struct CaseResult {
     /// run.json's status: "completed" or "stopped: …".
     pub status: RunStatus,
     pub time: f64,
+    /// The first rod's state (the one Michell's criterion is about).
     pub class: Option<Class>,
+    /// Every rod's state, by name, in a scene with several rods (empty with
+    /// one: `class` is then the only rod's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rods: Vec<RodClass>,
     pub length_drift: Option<f64>,
     pub crossings: usize,
     pub wall_s: f64,
 }
 
+/// One rod's final state in a case of several rods.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RodClass {
+    pub name: String,
+    /// None when its final state was not finite.
+    pub class: Option<Class>,
+}
+
 impl CaseResult {
+    /// "a straight, b bent": every rod's state in a scene of several.
+    pub fn rod_states(&self) -> String {
+        self.rods
+            .iter()
+            .map(|r| {
+                let state = r.class.map_or("failed", |c| c.state.as_str());
+                format!("{} {state}", r.name)
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// Whether the classified state agrees with Michell (growing counts as
     /// unstable); None when the run did not finish.
     pub fn agrees(&self) -> Option<bool> {
@@ -607,7 +638,7 @@ pub fn run(
     dir: &Path,
     backend: &Backend,
     force: bool,
-    stop: &AtomicBool,
+    stop: &Control,
     progress: &mut dyn FnMut(&str, &Progress),
 ) -> Result<Summary> {
     prepare_dir(dir, force)?;
@@ -745,29 +776,58 @@ fn reuse(case_dir: &Path, scene: &Scene, kind: BackendKind) -> Option<(CaseResul
     if !info.status.is_final() || info.scene != scene.resolved() || info.backend_kind != kind {
         return None;
     }
-    // The first rod is the one classified; with several it has its folder.
+    // With several rods each has its folder of snapshots.
     let resolved = scene.resolved();
-    let mut rods = case_dir.join("rod");
-    if resolved.rod.len() > 1 {
-        rods = rods.join(resolved.rod[0].name.as_deref().unwrap_or("rod0"));
+    let mut finals = Vec::with_capacity(resolved.rod.len());
+    for (i, r) in resolved.rod.iter().enumerate() {
+        let mut rods = case_dir.join("rod");
+        if resolved.rod.len() > 1 {
+            rods = rods.join(r.name.as_deref().unwrap_or(&format!("rod{i}")));
+        }
+        let (_, last) = files_by_step(&rods, ".csv")
+            .into_iter()
+            .find(|(step, _)| *step == info.steps_done)?;
+        finals.push(read_rod_csv(&last).ok()?);
     }
-    let (_, last) = files_by_step(&rods, ".csv")
-        .into_iter()
-        .find(|(step, _)| *step == info.steps_done)?;
-    let (x, d) = read_rod_csv(&last).ok()?;
+    let xs: Vec<&[DVec3]> = finals.iter().map(|(x, _)| x.as_slice()).collect();
+    let classes = classify_all(&resolved, &xs, case_dir, info.time_reached);
+    let result = case_result(scene, &info, classes);
+    let (x, d) = finals.swap_remove(0);
     let finite = x.iter().all(|p| p.is_finite());
-    let mid = writhe_at_half(case_dir, info.time_reached);
-    let class = finite.then(|| classify_scene(&resolved, &x, mid));
-    Some((case_result(scene, &info, class), finite.then_some((x, d))))
+    Some((result, finite.then_some((x, d))))
+}
+
+/// Every rod's class (None where its state is not finite), each with the
+/// |Wr| of its own diagnostics column at half the run.
+fn classify_all(scene: &Scene, xs: &[&[DVec3]], case_dir: &Path, end: f64) -> Vec<RodClass> {
+    let several = scene.rod.len() > 1;
+    xs.iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let name = scene.rod[i]
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("rod{i}"));
+            let column = if several {
+                format!("{name}.writhe")
+            } else {
+                "writhe".into()
+            };
+            let finite = x.iter().all(|p| p.is_finite());
+            let mid = writhe_at_half(case_dir, &column, end);
+            let class = finite.then(|| classify_rod(scene, i, x, mid));
+            RodClass { name, class }
+        })
+        .collect()
 }
 
 /// |Wr| in the diagnostics row nearest to half of `end`; None when the
 /// diagnostics cannot be read or have no row between the start and the end.
-fn writhe_at_half(case_dir: &Path, end: f64) -> Option<f64> {
+fn writhe_at_half(case_dir: &Path, column: &str, end: f64) -> Option<f64> {
     let csv = case_dir.join("diagnostics.csv");
     let (Ok(t), Ok(w)) = (
         crate::output::plot::read_column(&csv, "time"),
-        crate::output::plot::read_column(&csv, "writhe"),
+        crate::output::plot::read_column(&csv, column),
     ) else {
         return None;
     };
@@ -782,14 +842,21 @@ fn writhe_at_half(case_dir: &Path, end: f64) -> Option<f64> {
 /// whose δ supports overlap by more than half move with nearly the same
 /// fluid) and neighbours within the δ support 4c skipped.
 pub fn classify_scene(scene: &Scene, x: &[DVec3], writhe_mid: Option<f64>) -> Class {
-    let r = &scene.rod[0];
+    classify_rod(scene, 0, x, writhe_mid)
+}
+
+/// [`classify_scene`] for rod `i` of the scene (each rod by its own shape,
+/// δ width and drive).
+pub fn classify_rod(scene: &Scene, i: usize, x: &[DVec3], writhe_mid: Option<f64>) -> Class {
+    let r = &scene.rod[i];
     let c = r.delta_width.unwrap_or(scene.grid().h());
     let ds = r.ds();
     let skip = ((4.0 * c / ds).ceil() as usize).max(1);
+    let period = Some(scene.domain.length);
     if r.shape == crate::scene::Shape::TwistedRing {
-        return classify(x, writhe_mid, skip, c);
+        return classify(x, writhe_mid, skip, c, period);
     }
-    classify_open(scene, x, skip)
+    classify_open(scene, i, x, skip, period)
 }
 
 /// The states of a rod that is not a twisted ring (README, "Sweeps"):
@@ -797,11 +864,11 @@ pub fn classify_scene(scene: &Scene, x: &[DVec3], writhe_mid: Option<f64>) -> Cl
 /// the motor's axis, over the rod's length), settling under a body force,
 /// straight or bent otherwise (by end-to-end distance over length).
 /// `deviation` holds that measure; contacts are not counted.
-fn classify_open(scene: &Scene, x: &[DVec3], skip: usize) -> Class {
-    let r = &scene.rod[0];
+fn classify_open(scene: &Scene, i: usize, x: &[DVec3], skip: usize, period: Period) -> Class {
+    let r = &scene.rod[i];
     let length = r.ds() * r.segments() as f64;
     let closed = r.is_closed();
-    let setup = scene.build_rod(0);
+    let setup = scene.build_rod(i);
     let motor = setup
         .drive
         .as_ref()
@@ -845,12 +912,16 @@ fn classify_open(scene: &Scene, x: &[DVec3], skip: usize) -> Class {
             topology::writhe_open(x)
         },
         deviation,
-        min_distance: topology::self_distance(x, skip, closed),
+        min_distance: topology::self_distance(x, skip, closed, period),
     }
 }
 
-fn case_result(scene: &Scene, info: &RunInfo, class: Option<Class>) -> CaseResult {
+fn case_result(scene: &Scene, info: &RunInfo, mut rods: Vec<RodClass>) -> CaseResult {
     let r = &scene.rod[0];
+    let class = rods.first().and_then(|c| c.class);
+    if rods.len() < 2 {
+        rods.clear();
+    }
     CaseResult {
         name: String::new(),
         row: 0,
@@ -874,6 +945,7 @@ fn case_result(scene: &Scene, info: &RunInfo, class: Option<Class>) -> CaseResul
         status: info.status.clone(),
         time: info.time_reached,
         class,
+        rods,
         length_drift: info.length_drift,
         crossings: info.crossings.len(),
         wall_s: info.wall_seconds,
@@ -900,7 +972,7 @@ pub fn run_or_reuse(
     key: &str,
     case_dir: &Path,
     backend: &Backend,
-    stop: &AtomicBool,
+    stop: &Control,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<CaseRun> {
     if let Some((result, last)) = reuse(case_dir, scene, backend.kind) {
@@ -924,13 +996,13 @@ pub fn run_or_reuse(
         log::warn!("could not write {u}");
     }
     let sim = &session.sim;
+    let xs: Vec<&[DVec3]> = sim.rods.iter().map(|r| r.rod.x.as_slice()).collect();
+    let classes = classify_all(&sim.scene, &xs, case_dir, sim.time());
     let rod = &sim.rods[0].rod;
     let finite = rod.x.iter().all(|p| p.is_finite());
-    let writhe_mid = writhe_at_half(case_dir, sim.time());
-    let class = finite.then(|| classify_scene(&sim.scene, &rod.x, writhe_mid));
     let last = finite.then(|| (rod.x.clone(), rod.triad.clone()));
     Ok(CaseRun {
-        result: case_result(scene, &session.info, class),
+        result: case_result(scene, &session.info, classes),
         last,
         ending: Some(outcome.ending),
         reused: false,
@@ -952,6 +1024,9 @@ pub fn describe(c: &CaseResult) -> String {
         ),
         None => format!("no final state at t = {:.1} s", c.time),
     };
+    if !c.rods.is_empty() {
+        let _ = write!(s, " [rods: {}]", c.rod_states());
+    }
     if c.status != "completed" {
         let _ = write!(s, " [{}]", c.status);
     }
@@ -965,7 +1040,7 @@ pub fn describe(c: &CaseResult) -> String {
 fn write_summary(dir: &Path, s: &Summary) -> Result<()> {
     let mut csv = String::from(
         "case,twists,twist_ratio,perturbation,status,time,state,contacts,writhe,deviation,min_distance,\
-         michell,agrees,length_drift,crossings,wall_s\n",
+         michell,agrees,length_drift,crossings,wall_s,rods\n",
     );
     for c in &s.cases {
         let (state, contacts, wr, dev, md) = match &c.class {
@@ -980,7 +1055,7 @@ fn write_summary(dir: &Path, s: &Summary) -> Result<()> {
         };
         let _ = writeln!(
             csv,
-            "{},{},{},{},\"{}\",{},{state},{contacts},{wr},{dev},{md},{},{},{},{},{:.2}",
+            "{},{},{},{},\"{}\",{},{state},{contacts},{wr},{dev},{md},{},{},{},{},{:.2},\"{}\"",
             c.name,
             c.twists,
             c.twist_ratio,
@@ -991,7 +1066,8 @@ fn write_summary(dir: &Path, s: &Summary) -> Result<()> {
             c.agrees().map_or(String::new(), |a| a.to_string()),
             c.length_drift.map_or(String::new(), |d| d.to_string()),
             c.crossings,
-            c.wall_s
+            c.wall_s,
+            c.rod_states()
         );
     }
     write(&dir.join("summary.csv"), &csv)?;
@@ -1044,6 +1120,7 @@ pub fn grid_table(s: &Summary) -> String {
 
 fn cell_text(c: &CaseResult) -> String {
     let mut s = match &c.class {
+        Some(_) if !c.rods.is_empty() => c.rod_states(),
         Some(k) => format!("{} {}c Wr {:.2}", k.state.as_str(), k.contacts, k.writhe),
         None => "failed".into(),
     };

@@ -122,3 +122,18 @@ fn the_scene_hash_identifies_the_scene() {
     assert_ne!(checkpoint::scene_hash(&a), checkpoint::scene_hash(&b));
     assert!(checkpoint::scene_differences(&a, &a).is_empty());
 }
+
+#[test]
+fn a_checkpoint_past_the_runs_end_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    stopped_run(&dir, &scene(16, 3));
+    // Valid checksum, step 10¹²: not a state this 100-step run can reach.
+    let far = craft(&dir, |c| c.header.step = 1_000_000_000_000);
+    std::fs::write(checkpoint::dir(&dir).join("1000000000000.ckpt"), far).unwrap();
+    let e = resume_error(&dir);
+    assert!(
+        e.contains("holds step 1000000000000, past this run's end at step 10 "),
+        "{e}"
+    );
+}

@@ -210,13 +210,13 @@ fn two_strands(n_side: usize, length: f64, gap: f64) -> Vec<DVec3> {
 #[test]
 fn contact_regions_count_connected_touches() {
     // A circle touches nothing.
-    assert_eq!(contact_regions(&circle(100, 2.5), 8, 0.3), 0);
+    assert_eq!(contact_regions(&circle(100, 2.5), 8, 0.3, None), 0);
     // Two strands along each other are one region, however long.
     let s = two_strands(60, 6.0, 0.1);
-    assert_eq!(contact_regions(&s, 8, 0.3), 1);
+    assert_eq!(contact_regions(&s, 8, 0.3, None), 1);
     // Apart by more than the contact distance: none.
     let far = two_strands(60, 6.0, 1.0);
-    assert_eq!(contact_regions(&far, 8, 0.3), 0);
+    assert_eq!(contact_regions(&far, 8, 0.3, None), 0);
     // Pinch the far strands together at two separate places: two regions.
     let mut pinched = far.clone();
     let n_side = 60;
@@ -229,14 +229,14 @@ fn contact_regions_count_connected_touches() {
             pinched[partner - d].y = 0.04;
         }
     }
-    assert_eq!(contact_regions(&pinched, 8, 0.3), 2);
+    assert_eq!(contact_regions(&pinched, 8, 0.3, None), 2);
     // Neighbours along the rod (within `skip` points, 4 contact distances
     // of arc as the sweep uses) are never contacts, however dense.
     let dense = circle(2000, 1.0);
     let skip = (4.0 * 0.3 / (TAU / 2000.0)).ceil() as usize;
-    assert_eq!(contact_regions(&dense, skip, 0.3), 0);
+    assert_eq!(contact_regions(&dense, skip, 0.3, None), 0);
     assert!(
-        contact_regions(&dense, skip / 8, 0.3) > 0,
+        contact_regions(&dense, skip / 8, 0.3, None) > 0,
         "a too small skip sees the neighbours"
     );
 }
@@ -244,7 +244,7 @@ fn contact_regions_count_connected_touches() {
 #[test]
 fn classify_circle_growing_and_buckled() {
     let ring = circle(100, 2.5);
-    let c = classify(&ring, None, 8, 0.3);
+    let c = classify(&ring, None, 8, 0.3, None);
     assert_eq!(c.state, State::Circle);
     assert_eq!(c.contacts, 0);
     assert!(c.writhe.abs() < 1e-12, "{}", c.writhe);
@@ -259,22 +259,25 @@ fn classify_circle_growing_and_buckled() {
             DVec3::new(rho * t.cos(), rho * t.sin(), 0.125 * (3.0 * t).sin())
         })
         .collect();
-    let w = classify(&wavy, None, 16, 0.3);
+    let w = classify(&wavy, None, 16, 0.3, None);
     assert!(w.deviation < CIRCLE_TOLERANCE, "{}", w.deviation);
     let wr = w.writhe.abs();
     assert!(wr > 1e-4, "test curve must have some writhe: {wr}");
     assert_eq!(
-        classify(&wavy, Some(wr / 10.0), 16, 0.3).state,
+        classify(&wavy, Some(wr / 10.0), 16, 0.3, None).state,
         State::Growing
     );
-    assert_eq!(classify(&wavy, Some(wr / 10.0), 16, 0.3).contacts, 0);
+    assert_eq!(classify(&wavy, Some(wr / 10.0), 16, 0.3, None).contacts, 0);
     // Without a mid-run Wr, growth is not claimed.
     assert_eq!(w.state, State::Circle);
     // The same shape with Wr not growing is a (perturbed) circle.
-    assert_eq!(classify(&wavy, Some(wr), 16, 0.3).state, State::Circle);
+    assert_eq!(
+        classify(&wavy, Some(wr), 16, 0.3, None).state,
+        State::Circle
+    );
 
     // Two strands (a flattened, coiled ring) have buckled, one contact.
-    let b = classify(&two_strands(60, 6.0, 0.1), None, 8, 0.3);
+    let b = classify(&two_strands(60, 6.0, 0.1), None, 8, 0.3, None);
     assert_eq!(b.state, State::Buckled);
     assert_eq!(b.contacts, 1);
     assert!(b.min_distance < 0.11, "{}", b.min_distance);
