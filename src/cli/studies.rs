@@ -145,13 +145,13 @@ pub struct SweepArgs {
     #[arg(default_value = "quick")]
     scene: String,
     /// Intrinsic twists p: e.g. 1..7 or 2,3,5.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     twists: Option<String>,
     /// Twist-to-bend modulus ratios a3/a: e.g. 1/3,2/3,1,3/2.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     twist_ratio: Option<String>,
     /// Perturbation amplitudes ε: e.g. 0.1,0.2,0.3,0.4.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     perturbation: Option<String>,
     /// Any numeric scene key by its path, and its values: e.g.
     /// `--set rod.0.clamp.0.spin=0.5,1,2,4` or `--set fluid.viscosity=0.005,0.01`

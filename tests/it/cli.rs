@@ -114,6 +114,35 @@ fn run_writes_diagnostics_snapshots_and_run_json() {
 }
 
 #[test]
+fn negative_numbers_after_options_reach_their_checks() {
+    // Each is parsed as the option's value (not as an unknown flag '-1')
+    // and refused by the check that knows why.
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["run", "quick", "--end", "-1"],
+            "--end -1: must be a finite time > 0 s",
+        ),
+        (
+            &["sweep", "quick", "--twists", "-3,-2", "--end", "-0.5"],
+            "--end -0.5: must be a finite time",
+        ),
+        (
+            &["converge", "--bend-perturbation", "-0.01", "--end", "-2"],
+            "-2",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = ibrod().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(
+            err.contains(want) && !err.contains("unexpected argument"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
 fn run_refuses_non_empty_output_without_force() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = write_scene(tmp.path(), &tiny_scene(0.01, 0.1));

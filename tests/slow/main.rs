@@ -13,3 +13,4 @@ mod gpu_check;
 mod gpu_runs;
 mod michell;
 mod resume;
+mod signals;
