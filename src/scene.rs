@@ -29,6 +29,11 @@ pub use rod::{
 };
 pub use text::num;
 
+/// `s` escaped and capped for an error message (what scene errors echo).
+pub(crate) fn text_echo(s: &str) -> String {
+    text::echo(s, 120)
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
@@ -402,7 +407,11 @@ impl Scene {
         let h = self.grid().h();
         let centre = [self.domain.length / 2.0; 3];
         for (i, r) in s.rod.iter_mut().enumerate() {
-            r.center.get_or_insert(centre);
+            // A file rod without a centre keeps its points where the file
+            // has them (box coordinates); one with a centre is moved there.
+            if r.kind() != Shape::File {
+                r.center.get_or_insert(centre);
+            }
             r.delta_width.get_or_insert(h);
             r.name.get_or_insert_with(|| format!("rod{i}"));
         }

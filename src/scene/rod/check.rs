@@ -13,6 +13,9 @@ use std::f64::consts::PI;
 /// π the square root (41) turns ambiguous).
 pub(super) const MAX_TURN_PER_SEGMENT: f64 = PI / 2.0;
 
+/// Most points a rod may have.
+pub(super) const MAX_POINTS: usize = 1_000_000;
+
 impl RodSpec {
     /// Every value problem of the rod `key` (`rod[i]`) in a box of edge
     /// `box_len` with grid spacing `h`.
@@ -31,6 +34,7 @@ impl RodSpec {
         self.check_center(p, key, box_len);
         let c = self.check_delta_width(p, key, h);
         self.check_fit(p, key, box_len, c);
+        rules.check_in_box(p, key, self, box_len, h);
         rules.check_state(p, key, self);
         clamp::check(p, key, self);
     }
@@ -60,10 +64,13 @@ impl RodSpec {
                 ),
             );
         }
-        if self.points > 1_000_000 {
+        if self.points > MAX_POINTS {
             p.push(
                 &[&k],
-                format!("{key}.points = {}: must be at most 1000000", self.points),
+                format!(
+                    "{key}.points = {}: must be at most {MAX_POINTS}",
+                    self.points
+                ),
             );
         }
     }
@@ -224,16 +231,47 @@ impl Intrinsic {
         let turn = DVec3::new(k1, k2, tau.unwrap_or(0.0)).length() * ds;
         if turn >= MAX_TURN_PER_SEGMENT {
             let rate = turn / ds;
+            // The keys given, with their values, so the message names them.
+            let mut given = Vec::new();
+            if let Some(c) = kappa {
+                given.push(format!(
+                    "{key}.intrinsic_curvature = [{}]",
+                    c.map(num).join(", ")
+                ));
+            }
+            if let Some(t) = tau {
+                given.push(format!("{key}.intrinsic_twist = {}", num(t)));
+            }
+            let names = match (kappa.is_some(), tau.is_some()) {
+                (true, true) => "intrinsic_curvature and intrinsic_twist",
+                (true, false) => "intrinsic_curvature",
+                _ => "intrinsic_twist",
+            };
             let open = if rod.is_closed() { 0.0 } else { 1.0 };
-            let need = approx(
-                open + (rate * ds * rod.segments() as f64 / MAX_TURN_PER_SEGMENT).floor() + 1.0,
+            let need =
+                open + (rate * ds * rod.segments() as f64 / MAX_TURN_PER_SEGMENT).floor() + 1.0;
+            let lower = format!(
+                "lower {names} so that |(κ1, κ2, τ)| < {} per cm",
+                approx(MAX_TURN_PER_SEGMENT / ds)
             );
+            let fix = if !rod.shape.rules().points_settable() {
+                format!(
+                    "a file rod's points are its file's rows, so {lower} (or write a file with more points)"
+                )
+            } else if need <= MAX_POINTS as f64 {
+                format!("use points ≥ {} or {lower}", approx(need))
+            } else {
+                format!(
+                    "points ≥ {} would be needed, above the {MAX_POINTS} a rod may have, so {lower}",
+                    approx(need)
+                )
+            };
             p.push(
                 &[&k("intrinsic_curvature"), &k("intrinsic_twist"), &k("points")],
                 format!(
-                    "{key}: the intrinsic strains |(κ1, κ2, τ)| = {} per cm turn the rest shape by {} rad per \
-                     segment (Δs = {} cm), more than the {} rad (a quarter turn) a resolved rod may turn; \
-                     use points ≥ {need} or smaller strains",
+                    "{}: the intrinsic strains |(κ1, κ2, τ)| = {} per cm turn the rest shape by {} rad per \
+                     segment (Δs = {} cm), more than the {} rad (a quarter turn) a resolved rod may turn; {fix}",
+                    given.join(" with "),
                     approx(rate),
                     approx(turn),
                     approx(ds),
@@ -244,11 +282,12 @@ impl Intrinsic {
     }
 }
 
-/// A direction or axis: three finite components, not all zero.
+/// A direction or axis: three finite components, not all zero (of any
+/// magnitude: [`unit_direction`] scales before it normalises).
 pub(super) fn check_direction(p: &mut Problems, key: &str, v: Option<[f64; 3]>) {
     let Some(v) = v else { return };
     let d = DVec3::from_array(v);
-    if !(d.is_finite() && d.length() > 0.0) {
+    if !(d.is_finite() && d.abs().max_element() > 0.0) {
         p.push(
             &[key],
             format!(
@@ -256,5 +295,19 @@ pub(super) fn check_direction(p: &mut Problems, key: &str, v: Option<[f64; 3]>) 
                 v.map(num).join(", ")
             ),
         );
+    }
+}
+
+/// A direction or axis as given, scaled first where its length would
+/// overflow or underflow (|[1e300, 1e300, 0]| is inf, and normalising it
+/// would give no direction at all); ordinary vectors pass unchanged, so
+/// what they build is bit for bit what it was.
+pub(super) fn unit_direction(v: [f64; 3]) -> DVec3 {
+    let d = DVec3::from_array(v);
+    let len = d.length();
+    if len.is_finite() && len > 1e-150 {
+        d
+    } else {
+        (d / d.abs().max_element()).normalize()
     }
 }

@@ -2,6 +2,7 @@
 
 use super::{
     Fit, Intrinsic, MAX_TURN_PER_SEGMENT, RodKeys, RodSpec, Rules, Values, check_direction,
+    unit_direction,
 };
 use crate::rod::{Helix, Material, Rod};
 use crate::scene::checks::{Problems, ok_pos, positive};
@@ -105,6 +106,34 @@ impl Rules for HelixSpec {
         }
     }
 
+    /// Neighbouring coils lie |pitch| apart along the axis: closer than the
+    /// δ width c they sit in each other's δ support (at 0 they coincide),
+    /// which two rods are refused for too.
+    fn check_in_box(&self, p: &mut Problems, key: &str, rod: &RodSpec, _box_len: f64, h: f64) {
+        let c = rod.delta_width.unwrap_or(h);
+        let (pitch, turns) = (self.pitch, self.turns);
+        if !(ok_pos(c) && ok_pos(turns) && pitch.is_finite() && pitch != 0.0) || turns <= 1.0 {
+            return;
+        }
+        if pitch.abs() >= c {
+            return;
+        }
+        let k = |n: &str| format!("{key}.{n}");
+        p.push(
+            &[&k("pitch"), &k("turns"), &k("delta_width"), "domain.length", "domain.cells"],
+            format!(
+                "{key}.pitch = {} with turns = {}: neighbouring coils are |pitch| = {} cm apart, closer than \
+                 the δ width c = {} cm, so the coils start inside each other's δ support (as rods may not); \
+                 need |pitch| ≥ c = {} cm, or turns ≤ 1",
+                num(pitch),
+                num(turns),
+                approx(pitch.abs()),
+                approx(c),
+                approx(c)
+            ),
+        );
+    }
+
     fn fit(&self, key: &str) -> Fit {
         Fit {
             key: format!("{key}.radius"),
@@ -132,13 +161,14 @@ impl Rules for HelixSpec {
         ]
     }
 
-    fn build(&self, points: usize, m: Material, center: DVec3, _ds: f64) -> Rod {
+    fn build(&self, points: usize, m: Material, center: Option<DVec3>, _ds: f64) -> Rod {
+        let center = center.expect("resolved");
         Helix {
             radius: self.radius,
             pitch: self.pitch,
             turns: self.turns,
             points,
-            axis: DVec3::from_array(self.axis.unwrap_or([0.0, 0.0, 1.0])),
+            axis: unit_direction(self.axis.unwrap_or([0.0, 0.0, 1.0])),
             center,
         }
         .build(m)

@@ -28,7 +28,7 @@ mod record;
 mod ring;
 mod straight;
 
-use check::{MAX_TURN_PER_SEGMENT, check_direction};
+use check::{MAX_TURN_PER_SEGMENT, check_direction, unit_direction};
 pub(super) use read::KEYS;
 use read::RodKeys;
 
@@ -163,6 +163,10 @@ trait Rules {
     fn points_known(&self) -> bool {
         true
     }
+    /// Whether `points` is an input (not a file rod's row count).
+    fn points_settable(&self) -> bool {
+        true
+    }
     /// The intrinsic strains, for shapes that take them.
     fn intrinsic(&self) -> Option<&Intrinsic> {
         None
@@ -172,6 +176,8 @@ trait Rules {
     /// Checks that the initial state exists and resolves, once everything
     /// else about the rod has been checked.
     fn check_state(&self, _p: &mut Problems, _key: &str, _rod: &RodSpec) {}
+    /// Checks that need the box edge and the grid spacing h.
+    fn check_in_box(&self, _p: &mut Problems, _key: &str, _rod: &RodSpec, _box_len: f64, _h: f64) {}
     /// The size the box-fit check blames.
     fn fit(&self, key: &str) -> Fit;
     /// Magnitudes (> 0) and signed values that must fit a precision.
@@ -180,7 +186,9 @@ trait Rules {
     /// magnitude).
     fn ds_keys(&self, key: &str) -> Vec<(String, f64)>;
     /// The rod in its initial state.
-    fn build(&self, points: usize, m: Material, center: DVec3, ds: f64) -> Rod;
+    /// `center`: the resolved centre (None only for a file rod without
+    /// one, whose points are then used as written).
+    fn build(&self, points: usize, m: Material, center: Option<DVec3>, ds: f64) -> Rod;
 }
 
 impl ShapeSpec {
@@ -358,6 +366,17 @@ impl RodSpec {
         self.ring().and_then(|s| s.bend_perturbation)
     }
 
+    /// Keys of the rod's record that are no inputs of its shape: a file
+    /// rod's `points` and `contour_length` are counted and measured from its
+    /// file, so setting them (a sweep's `--set`) would record a rod other
+    /// than the one run.
+    pub fn derived_keys(&self) -> &'static [&'static str] {
+        match self.shape {
+            ShapeSpec::File(_) => &["points", "contour_length"],
+            _ => &[],
+        }
+    }
+
     /// Keep `other`'s rows of a file rod (they are not in the record, so a
     /// spec read back from one has none).
     pub fn copy_rows_from(&mut self, other: &RodSpec) {
@@ -376,7 +395,7 @@ impl RodSpec {
             self.shear_modulus,
             self.stretch_modulus,
         );
-        let center = DVec3::from_array(self.center.expect("resolved"));
+        let center = self.center.map(DVec3::from_array);
         let mut rod = self.shape.rules().build(self.points, m, center, self.ds());
         // Given strains replace a shape's own (a helix's stress-free ones).
         if let Some(s) = self.intrinsic()

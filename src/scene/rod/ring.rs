@@ -145,6 +145,54 @@ impl Rules for RingSpec {
     fn check_state(&self, p: &mut Problems, key: &str, rod: &RodSpec) {
         self.equilibrium(p, key, rod);
         self.aliasing(p, key, rod);
+        for (name, mode, wave) in [
+            (
+                "perturbation_mode",
+                self.perturbation_mode,
+                "the twist wave ε sin(k s/r0 − θ₀)",
+            ),
+            (
+                "bend_perturbation_mode",
+                self.bend_perturbation_mode,
+                "the lift A sin(k_b s/r0)",
+            ),
+        ] {
+            if let Some(k) = mode {
+                mode_aliasing(p, key, rod.points, name, k, wave);
+            }
+        }
+    }
+
+    /// The lift A sin(k_b s/r0) takes the ring 2|A| out of its plane: with
+    /// its δ support that must fit the box, or the ring overlaps its own
+    /// periodic images (the in-plane size is the box-fit check's).
+    fn check_in_box(&self, p: &mut Problems, key: &str, rod: &RodSpec, box_len: f64, h: f64) {
+        let Some(a) = self.bend_perturbation else {
+            return;
+        };
+        let c = rod.delta_width.unwrap_or(h);
+        if !(a.is_finite() && ok_pos(box_len) && ok_pos(c)) {
+            return;
+        }
+        let span = 2.0 * a.abs() + 4.0 * c;
+        if span < box_len {
+            return;
+        }
+        let k = format!("{key}.bend_perturbation");
+        let most = (box_len - 4.0 * c) / 2.0;
+        p.push(
+            &[&k, &format!("{key}.delta_width"), "domain.length", "domain.cells"],
+            format!(
+                "{k} = {}: the lift A sin(k_b s/r0) with its δ support spans 2·|A| + 4·delta_width = {} cm out \
+                 of the ring's plane, which does not fit in the box of domain.length = {} cm (the ring would \
+                 overlap its periodic images); need |bend_perturbation| < (domain.length − 4·delta_width)/2 = {} cm{}",
+                num(a),
+                approx(span),
+                num(box_len),
+                approx(most.max(0.0)),
+                if most > 0.0 { "" } else { " (no lift fits: enlarge the box)" }
+            ),
+        );
     }
 
     fn fit(&self, key: &str) -> Fit {
@@ -167,7 +215,8 @@ impl Rules for RingSpec {
         vec![(format!("{key}.radius"), self.radius)]
     }
 
-    fn build(&self, points: usize, m: Material, center: DVec3, _ds: f64) -> Rod {
+    fn build(&self, points: usize, m: Material, center: Option<DVec3>, _ds: f64) -> Rod {
+        let center = center.expect("resolved");
         TwistedRing {
             radius: self.radius,
             points,
@@ -181,6 +230,44 @@ impl Rules for RingSpec {
         }
         .build(m)
     }
+}
+
+/// A wave of `mode` k sampled at `points` points around the ring is the
+/// wave it claims only below the Nyquist limit points/2: mode 1000 on 100
+/// points is drawn as mode 0 (the plain ring), 4294967295 as mode 95.
+fn mode_aliasing(p: &mut Problems, key: &str, points: usize, name: &str, k: usize, wave: &str) {
+    if points < 8 || 2 * (k as u128) < points as u128 {
+        return;
+    }
+    let l = points as u128;
+    let folded = (k as u128) % l;
+    let alias = folded.min(l - folded);
+    let drawn = if alias == 0 {
+        "mode 0, no wave at all".to_string()
+    } else if 2 * alias == l {
+        "zero at every point".to_string()
+    } else {
+        format!("mode {alias}")
+    };
+    let need = 2 * (k as u128) + 1;
+    let fix = if need <= 1_000_000 {
+        format!("use points ≥ {need} or a lower {name}")
+    } else {
+        format!(
+            "points ≥ {need} would be needed, above the 1000000 a rod may have, so lower {name}"
+        )
+    };
+    let keys = [format!("{key}.{name}"), format!("{key}.points")];
+    let deps: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
+    p.push(
+        &deps,
+        format!(
+            "{key}.{name} = {k} with points = {points}: {wave} sampled at {points} points aliases from \
+             points/2 = {} on ({name} = {k} would be drawn as {drawn}); need {name} < points/2 = {} ({fix})",
+            num(points as f64 / 2.0),
+            num(points as f64 / 2.0)
+        ),
+    );
 }
 
 impl RingSpec {

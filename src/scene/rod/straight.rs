@@ -1,7 +1,7 @@
 //! `shape = "straight"`: an open straight rod, optionally pre-twisted and
 //! with intrinsic strains.
 
-use super::{Fit, Intrinsic, RodKeys, RodSpec, Rules, Values, check_direction};
+use super::{Fit, Intrinsic, RodKeys, RodSpec, Rules, Values, check_direction, unit_direction};
 use crate::rod::{Material, Rod, Straight};
 use crate::scene::checks::{Problems, positive};
 use crate::scene::text::{approx, num};
@@ -120,11 +120,12 @@ impl Rules for StraightSpec {
         vec![(format!("{key}.length"), self.length)]
     }
 
-    fn build(&self, points: usize, m: Material, center: DVec3, _ds: f64) -> Rod {
+    fn build(&self, points: usize, m: Material, center: Option<DVec3>, _ds: f64) -> Rod {
+        let center = center.expect("resolved");
         Straight {
             length: self.length,
             points,
-            direction: DVec3::from_array(self.direction.unwrap_or([1.0, 0.0, 0.0])),
+            direction: unit_direction(self.direction.unwrap_or([1.0, 0.0, 0.0])),
             twists: self.twists.unwrap_or(0.0),
             center,
         }
