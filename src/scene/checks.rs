@@ -249,6 +249,11 @@ impl Scene {
                     break;
                 }
             }
+            for v in r.body_force.unwrap_or_default() {
+                if inputs.check(p, &k("body_force"), v, true) {
+                    break;
+                }
+            }
             for v in r.intrinsic_curvature().unwrap_or_default() {
                 if inputs.check(p, &k("intrinsic_curvature"), v, true) {
                     break;
@@ -403,6 +408,33 @@ fn names(p: &mut Problems, rods: &[RodSpec]) {
 /// inertial regime, as k Δt M = 2 predicts).
 const CLAMP_LIMIT_FACTOR: f64 = 1.0;
 
+/// How far past the explicit estimate a rod's own spring may be before it
+/// is refused as a unit mistake: the estimate is a single point's, and a
+/// rod's springs act together, so only what no Δt could be tuned to is
+/// refused here (the run's own checks stop the rest).
+const SPRING_SLACK: f64 = 1e6;
+const SPRING_SLACK_TEXT: &str = "10⁶";
+
+/// A motor's target turns by spin·Δt per step; from half a turn (π) on the
+/// turn aliases (2π/Δt acts as 0, 2π/Δt + 2 as 2).
+fn spin_aliasing(p: &mut Problems, key: &str, spin: f64, dt: f64) {
+    if !(spin.is_finite() && ok_pos(dt)) || spin.abs() * dt < PI {
+        return;
+    }
+    let k = format!("{key}.spin");
+    p.push(
+        &[&k, "time.dt"],
+        format!(
+            "{k} = {}: the motor turns its target by |spin|·time.dt = {} rad per step, not less than half \
+             a turn (π), so the turn aliases (2π/time.dt acts as no spin at all); need |spin| < π/time.dt = {} rad/s \
+             (lower spin or time.dt)",
+            num(spin),
+            approx(spin.abs() * dt),
+            approx(PI / dt)
+        ),
+    );
+}
+
 impl Scene {
     /// A clamp's spring is explicit in time: a point displaced by δ moves
     /// back by k Δt M δ in one step, M the point's mobility over a step,
@@ -425,18 +457,19 @@ impl Scene {
             let vol = (4.0 * c).powi(3);
             let m_t = (1.0 / (6.0 * PI * mu * c)).min(dt / (rho * vol));
             let m_r = (1.0 / (8.0 * PI * mu * c.powi(3))).min(dt / (rho * vol * c * c));
+            let limit_t = CLAMP_LIMIT_FACTOR / (dt * m_t);
+            let limit_r = CLAMP_LIMIT_FACTOR / (dt * m_r);
             for (j, cl) in r.clamp.iter().enumerate() {
-                for (name, kx, m, unit) in [
-                    ("stiffness", cl.stiffness, m_t, "dyne/cm"),
+                for (name, kx, limit, unit) in [
+                    ("stiffness", cl.stiffness, limit_t, "dyne/cm"),
                     (
                         "rotational_stiffness",
                         cl.rotational_stiffness,
-                        m_r,
+                        limit_r,
                         "dyne·cm per rad",
                     ),
                 ] {
                     let key = format!("rod[{i}].clamp[{j}].{name}");
-                    let limit = CLAMP_LIMIT_FACTOR / (dt * m);
                     if kx.is_finite() && kx > limit {
                         p.push(
                             &[&key, "time.dt", "fluid.viscosity", "fluid.density"],
@@ -455,7 +488,192 @@ impl Scene {
                         );
                     }
                 }
+                spin_aliasing(p, &format!("rod[{i}].clamp[{j}]"), cl.spin, dt);
             }
+            if r.points_known() {
+                self.clamps_at_one_point(p, i, r, [limit_t, limit_r], c);
+            }
+            self.rod_springs(p, i, r, [m_t, m_r], h);
+        }
+    }
+
+    /// Springs on one point act as one spring of their summed stiffness,
+    /// so the limit of [`Scene::clamp_stability`] holds for the sum.
+    fn clamps_at_one_point(
+        &self,
+        p: &mut Problems,
+        i: usize,
+        r: &RodSpec,
+        limits: [f64; 2],
+        c: f64,
+    ) {
+        let (mu, rho, dt) = (self.fluid.viscosity, self.fluid.density, self.time.dt);
+        let mut points: Vec<usize> = r.clamp.iter().map(|cl| cl.point(r.points)).collect();
+        points.sort_unstable();
+        points.dedup();
+        for at in points {
+            let on: Vec<usize> = (0..r.clamp.len())
+                .filter(|&j| r.clamp[j].point(r.points) == at)
+                .collect();
+            if on.len() < 2 {
+                continue;
+            }
+            for (name, unit, limit) in [
+                ("stiffness", "dyne/cm", limits[0]),
+                ("rotational_stiffness", "dyne·cm per rad", limits[1]),
+            ] {
+                let ks: Vec<f64> = on
+                    .iter()
+                    .map(|&j| {
+                        let cl = &r.clamp[j];
+                        if name == "stiffness" {
+                            cl.stiffness
+                        } else {
+                            cl.rotational_stiffness
+                        }
+                    })
+                    .collect();
+                // One spring over its limit is reported by itself.
+                if ks.iter().any(|k| !k.is_finite() || *k > limit) {
+                    continue;
+                }
+                let sum: f64 = ks.iter().sum();
+                if sum <= limit {
+                    continue;
+                }
+                let keys: Vec<String> = on
+                    .iter()
+                    .map(|j| format!("rod[{i}].clamp[{j}].{name}"))
+                    .collect();
+                let mut deps: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
+                deps.extend(["time.dt", "fluid.viscosity", "fluid.density"]);
+                let named: Vec<String> = on
+                    .iter()
+                    .zip(&ks)
+                    .map(|(j, k)| format!("rod[{i}].clamp[{j}] ({name} = {})", num(*k)))
+                    .collect();
+                p.push(
+                    &deps,
+                    format!(
+                        "{} all hold point {at}, where their springs act as one: {name} adds up to {} {unit}, \
+                         above the about {} {unit} an explicit step holds at one point with time.dt = {} s, \
+                         fluid.viscosity = {}, fluid.density = {} and δ width c = {} cm (k·Δt·mobility ≤ 1 \
+                         for the sum; here {}× that); lower their {name} so the sum is at most that, \
+                         merge them into one clamp, or lower time.dt",
+                        named.join(" and "),
+                        approx(sum),
+                        approx(limit),
+                        num(dt),
+                        num(mu),
+                        num(rho),
+                        approx(c),
+                        approx(sum / limit)
+                    ),
+                );
+            }
+        }
+    }
+
+    /// The rod's own springs and its body force, against the same explicit
+    /// estimate as a clamp's (k·Δt·mobility, with the stiffness a point
+    /// feels: bend_modulus/Δs³ and shear or stretch modulus/Δs for a
+    /// displacement, bend or twist modulus/Δs for a turn), and the step a
+    /// point takes under the body force against h. Only what is
+    /// [`SPRING_SLACK`] past the estimate is refused: that is no Δt to tune
+    /// but a unit mistake (1e300), which would otherwise stop at the first
+    /// step blaming time.dt.
+    fn rod_springs(&self, p: &mut Problems, i: usize, r: &RodSpec, m: [f64; 2], h: f64) {
+        let dt = self.time.dt;
+        let ds = r.ds();
+        if !ok_pos(ds) {
+            return;
+        }
+        let key = format!("rod[{i}]");
+        for (name, v, k, mob, unit) in [
+            (
+                "bend_modulus",
+                r.bend_modulus,
+                r.bend_modulus / ds.powi(3),
+                m[0],
+                "dyne/cm",
+            ),
+            (
+                "bend_modulus",
+                r.bend_modulus,
+                r.bend_modulus / ds,
+                m[1],
+                "dyne·cm per rad",
+            ),
+            (
+                "twist_modulus",
+                r.twist_modulus,
+                r.twist_modulus / ds,
+                m[1],
+                "dyne·cm per rad",
+            ),
+            (
+                "shear_modulus",
+                r.shear_modulus,
+                r.shear_modulus / ds,
+                m[0],
+                "dyne/cm",
+            ),
+            (
+                "stretch_modulus",
+                r.stretch_modulus,
+                r.stretch_modulus / ds,
+                m[0],
+                "dyne/cm",
+            ),
+        ] {
+            let ratio = k * dt * mob;
+            if !(ok_pos(v) && ok_pos(k)) || ratio <= SPRING_SLACK {
+                continue;
+            }
+            let most = v * SPRING_SLACK / ratio;
+            p.push(
+                &[&format!("{key}.{name}"), "time.dt", "fluid.viscosity", "fluid.density"],
+                format!(
+                    "{key}.{name} = {}: with Δs = {} cm it is a spring of about {} {unit} on each point, \
+                     {}× what an explicit step with time.dt = {} s holds there (k·Δt·mobility ≤ 1, the estimate \
+                     clamps are held to), more than {SPRING_SLACK_TEXT}× past it: the run would blow up at its first steps; \
+                     a modulus this large is a unit mistake: choose {name} ≤ {} (in dyne·cm² for bend and twist, \
+                     dyne for shear and stretch)",
+                    num(v),
+                    approx(ds),
+                    approx(k),
+                    approx(ratio),
+                    num(dt),
+                    approx(most)
+                ),
+            );
+            break;
+        }
+        let Some(f) = r.body_force else { return };
+        let scale = f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if !(scale.is_finite() && scale > 0.0) {
+            return;
+        }
+        let fmag = scale * (glam::DVec3::from_array(f) / scale).length();
+        let step = fmag * ds * m[0] * dt;
+        if ok_pos(h) && step > h {
+            let most = fmag * h / step;
+            let k = format!("{key}.body_force");
+            p.push(
+                &[&k, "time.dt", "fluid.viscosity", "fluid.density", "domain.length", "domain.cells"],
+                format!(
+                    "{k} = [{}]: |f| = {} dyne/cm pushes each point (Δs = {} cm) about {} cm per step with \
+                     time.dt = {} s, more than the grid spacing h = {} cm, so the run would stop on the CFL \
+                     limit at once; need |body_force| ≤ about {} dyne/cm (lower it or time.dt)",
+                    f.map(num).join(", "),
+                    approx(fmag),
+                    approx(ds),
+                    approx(step),
+                    num(dt),
+                    approx(h),
+                    approx(most)
+                ),
+            );
         }
     }
 

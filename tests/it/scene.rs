@@ -416,7 +416,9 @@ fn values_outside_the_backend_precision_are_refused() {
         ("dt", "1e-300", "time.dt = 1e-300"),
         ("density", "1e300", "fluid.density = 1e300"),
         ("density", "1e-300", "fluid.density = 1e-300"),
-        ("shear_modulus", "1e40", "rod[0].shear_modulus = 1e40"),
+        // Small, not large: a modulus of 1e40 is refused in f64 too, as a
+        // unit mistake 10⁶ past what an explicit step holds (issue 23).
+        ("shear_modulus", "1e-40", "rod[0].shear_modulus = 1e-40"),
     ] {
         let mut text = with(&quick(), key, value);
         if key == "dt" {
