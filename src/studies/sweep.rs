@@ -74,6 +74,7 @@ impl Param {
 /// (JSON), so every key of every table is reachable and a wrong path is
 /// named with the keys that exist there; a rod file's rows are kept.
 pub fn set_key(scene: &mut Scene, path: &str, v: f64) -> Result<()> {
+    refuse_derived(scene, path)?;
     let mut json = serde_json::to_value(&*scene)?;
     let mut at = &mut json;
     let mut here = String::new();
@@ -137,6 +138,43 @@ pub fn set_key(scene: &mut Scene, path: &str, v: f64) -> Result<()> {
     }
     *scene = next;
     Ok(())
+}
+
+/// A key that is in a rod's record but no input of its shape (a file
+/// rod's `points`), named with the keys that can be set there.
+fn refuse_derived(scene: &Scene, path: &str) -> Result<()> {
+    let parts: Vec<&str> = path.split('.').collect();
+    let (["rod", idx, key] | ["rod", idx, key, ..]) = parts.as_slice() else {
+        return Ok(());
+    };
+    let Some(r) = idx.parse::<usize>().ok().and_then(|i| scene.rod.get(i)) else {
+        return Ok(());
+    };
+    let derived = r.derived_keys();
+    if !derived.contains(key) {
+        return Ok(());
+    }
+    let record = serde_json::to_value(r)?;
+    let settable: Vec<&str> = record
+        .as_object()
+        .map(|m| {
+            m.iter()
+                .filter(|(k, v)| !derived.contains(&k.as_str()) && (v.is_number() || v.is_array()))
+                .map(|(k, _)| k.as_str())
+                .collect()
+        })
+        .unwrap_or_default();
+    let path_key = r.file().map(|f| f.path.as_str()).unwrap_or("");
+    bail!(
+        "--set {path}: rod[{idx}] has shape = \"{}\", whose {} are read from its file \
+         (rod.{idx}.path = \"{}\"), not inputs, so they cannot be set (the case would record a rod other \
+         than the one run); the keys --set can vary on this rod are {}; to vary its points, write one rod \
+         file per point count",
+        r.kind().as_str(),
+        derived.join(" and "),
+        crate::scene::text_echo(path_key),
+        settable.join(", ")
+    )
 }
 
 /// The values one parameter takes, with the labels the user wrote.
