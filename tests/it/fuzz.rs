@@ -80,6 +80,29 @@ const EXTREMES: &[&str] = &[
     "1_000",
 ];
 
+/// Values at and past the bounds a rod key has beyond its type: aliasing
+/// modes (≥ points/2), lifts and coils that leave the box or coincide,
+/// vectors whose length overflows (issue 23, items 6, 7, 9, 13).
+const BOUNDS: &[(&str, &str)] = &[
+    ("perturbation_mode", "1000"),
+    ("perturbation_mode", "4294967295"),
+    ("perturbation_mode", "50"),
+    ("perturbation_mode", "3"),
+    ("bend_perturbation_mode", "1000"),
+    ("bend_perturbation_mode", "100"),
+    ("bend_perturbation", "16.0"),
+    ("bend_perturbation", "1e300"),
+    ("bend_perturbation", "0.5"),
+    ("pitch", "1e-300"),
+    ("pitch", "0.01"),
+    ("axis", "[1e300, 1e300, 0.0]"),
+    ("axis", "[1e-300, 0.0, 0.0]"),
+    ("direction", "[1e308, 1e308, 1e308]"),
+    ("body_force", "[1e300, 0.0, 0.0]"),
+    ("body_force", "[1e308, 1e308, 1e308]"),
+    ("body_force", "[0.0, 0.0, -0.1]"),
+];
+
 const BAD_BYTES: &[&[u8]] = &[
     &[0xFF],
     &[0xC3],
@@ -187,7 +210,7 @@ fn mutate(
         lines.push("stray = 1".into());
         return ("unknown key", None);
     }
-    match rng.below(if allow_big { 12 } else { 10 }) {
+    match rng.below(if allow_big { 13 } else { 11 }) {
         0 => {
             let i = *rng.pick(&keys);
             lines.remove(i);
@@ -272,6 +295,16 @@ fn mutate(
                 lines[b] = format!("{kb} ={va}");
                 ("swapped values", None)
             }
+        }
+        10 => {
+            // A bound of a rod key, in the first rod's table.
+            let (k, v) = *rng.pick(BOUNDS);
+            let line = format!("{k} = {v}");
+            match lines.iter().position(|l| l.trim() == "[[rod]]") {
+                Some(h) => lines.insert(h + 1, line),
+                None => lines.push(format!("[[rod]]\n{line}")),
+            }
+            ("rod bound", Some(k.to_string()))
         }
         _ => {
             // Long lines: a few hundred KiB stay under the size cap and must
@@ -409,6 +442,17 @@ fn check_accepted(s: &Scene) -> Result<(), String> {
         let lk = ibrod::rod::topology::link(&rod);
         let twists = r.twists().unwrap_or(0.0);
         let ring = r.shape == ibrod::scene::Shape::TwistedRing;
+        // A mode at or past points/2 aliases (issue 23, item 6).
+        if let Some(g) = r.ring() {
+            for k in [g.perturbation_mode, g.bend_perturbation_mode]
+                .into_iter()
+                .flatten()
+            {
+                if 2 * k >= r.points {
+                    return Err(format!("mode {k} accepted with {} points", r.points));
+                }
+            }
+        }
         if ring && (lk - twists).abs() > 1e-6 {
             return Err(format!("initial Lk = {lk}, twists = {twists}"));
         }

@@ -31,6 +31,7 @@ mod rod;
 mod runner;
 mod scene;
 mod scene_records;
+mod scene_refusals;
 mod scene_shapes;
 mod several_rods;
 mod shaders;
