@@ -1,7 +1,12 @@
-//! Scene fuzzing: malformed scenes mutated from the built-in ones must be
-//! refused cleanly (no panic, every problem names a key, a line, the byte
-//! offset or the size cap, nothing raw or huge echoed) or be valid scenes
-//! whose initial rod builds with the right link.
+//! Scene fuzzing: malformed scenes mutated from the built-in ones (closed,
+//! open, driven and several-rod scenes) must be refused cleanly (no panic,
+//! every problem names a key, a line, the byte offset or the size cap,
+//! nothing raw or huge echoed) or be valid scenes whose initial rod builds
+//! with the right link. Checkpoints of a driven, an open and a closed rod
+//! in one run, with flipped bits, truncated or with an edited header under
+//! a valid checksum, must be refused cleanly or be unchanged. (Signals are
+//! fuzzed in `tests/slow/signals.rs`, non-regular rod files in
+//! `scene_refusals.rs`.)
 //!
 //! Seeded and deterministic; part of `cargo test` with a few hundred cases.
 //! A larger run, outside CI:
@@ -14,6 +19,7 @@
 //! printed with `--nocapture`.
 
 use ibrod::fluid::Precision;
+use ibrod::output::checkpoint::Checkpoint;
 use ibrod::scene::{BUILTIN, MAX_SCENE_BYTES, MAX_STEPS, Scene};
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -534,4 +540,182 @@ fn mutated_scenes_are_refused_cleanly_or_valid() {
     );
     // The generator must exercise both outcomes.
     assert!(refused > cases / 4 && accepted > cases / 20, "{counts:?}");
+}
+
+/// A motor-driven rod, an open free rod and a ring: a checkpoint of every
+/// kind of rod the scene format has, several in one file.
+const CHECKPOINTED: &str = r#"name = "checkpoint fuzz"
+[domain]
+length = 4.0
+cells = 8
+[fluid]
+density = 1.0
+viscosity = 1.0
+[time]
+dt = 0.001
+end = 1.0
+[[rod]]
+name = "driven"
+shape = "straight"
+points = 9
+length = 1.5
+center = [2.0, 0.8, 2.0]
+direction = [0.0, 0.0, 1.0]
+bend_modulus = 1.0
+twist_modulus = 1.0
+shear_modulus = 100.0
+stretch_modulus = 100.0
+[[rod.clamp]]
+at = "start"
+stiffness = 10.0
+rotational_stiffness = 20.0
+spin = 2.0
+[[rod]]
+name = "free"
+shape = "straight"
+points = 9
+length = 1.5
+center = [2.0, 3.2, 2.0]
+direction = [1.0, 0.0, 0.0]
+bend_modulus = 1.0
+twist_modulus = 1.0
+shear_modulus = 100.0
+stretch_modulus = 100.0
+[[rod]]
+name = "ring"
+shape = "twisted-ring"
+radius = 0.5
+points = 20
+twists = 2
+perturbation = 0.05
+bend_modulus = 0.3
+twist_modulus = 0.2
+shear_modulus = 54.0
+stretch_modulus = 54.0
+center = [2.0, 2.0, 2.0]
+[output]
+diagnostics_every = 5
+checkpoint_every = 5
+"#;
+
+/// Rewrite a checkpoint's JSON header with one number changed, with the
+/// length and checksum fixed up: a file that passes the checksum and must
+/// be judged by what it says.
+fn edit_header(bytes: &[u8], rng: &mut Rng) -> (Vec<u8>, String) {
+    let hlen = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[16..16 + hlen]).unwrap();
+    // Every number in the header, by its JSON pointer.
+    fn numbers(v: &serde_json::Value, at: String, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Number(_) => out.push(at),
+            serde_json::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    numbers(x, format!("{at}/{i}"), out);
+                }
+            }
+            serde_json::Value::Object(o) => {
+                for (k, x) in o {
+                    numbers(x, format!("{at}/{k}"), out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut all = Vec::new();
+    numbers(&header, String::new(), &mut all);
+    let at = rng.pick(&all).clone();
+    let new: serde_json::Value = match rng.below(5) {
+        0 => 0.into(),
+        1 => (-1).into(),
+        2 => serde_json::json!(1e300),
+        3 => serde_json::json!(u64::MAX),
+        _ => {
+            let old = header.pointer(&at).and_then(|v| v.as_f64()).unwrap_or(1.0);
+            serde_json::json!(old * 2.0 + 1.0)
+        }
+    };
+    let edit = format!("{at} = {new}");
+    *header.pointer_mut(&at).unwrap() = new;
+    let h = serde_json::to_vec(&header).unwrap();
+    let mut out = bytes[..12].to_vec();
+    out.extend_from_slice(&(h.len() as u32).to_le_bytes());
+    out.extend_from_slice(&h);
+    out.extend_from_slice(&bytes[16 + hlen..bytes.len() - 4]);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    (out, edit)
+}
+
+#[test]
+fn mutated_checkpoints_of_driven_open_and_several_rod_runs_resume_or_are_refused_cleanly() {
+    let scene = Scene::from_toml(CHECKPOINTED, "checkpoint-fuzz.toml").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let mut s = ibrod::session::Session::create(
+        "fuzz",
+        &scene,
+        &ibrod::fluid::Backend::cpu(),
+        1000,
+        &dir,
+        true,
+    )
+    .unwrap();
+    s.run_quietly(10).into_result().unwrap();
+    drop(s);
+    let all = ibrod::output::checkpoint::list(&dir);
+    let (newest_step, newest) = all[0].clone();
+    assert_eq!(newest_step, 10);
+    // Only the mutated one: no intact checkpoint to fall back to.
+    std::fs::remove_file(&all[1].1).unwrap();
+    let good = std::fs::read(&newest).unwrap();
+    let mut rng = Rng(0xC4EC_4901);
+    let mut counts: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+    for _ in 0..150 {
+        let mut edit = String::new();
+        let (what, bytes) = match rng.below(3) {
+            0 => {
+                let mut b = good.clone();
+                for _ in 0..1 + rng.below(4) {
+                    let i = rng.below(b.len());
+                    b[i] ^= 1 << rng.below(8);
+                }
+                ("flipped bits", b)
+            }
+            1 => ("truncated", good[..rng.below(good.len())].to_vec()),
+            _ => {
+                let (b, e) = edit_header(&good, &mut rng);
+                edit = e;
+                ("edited header", b)
+            }
+        };
+        std::fs::write(&newest, &bytes).unwrap();
+        let opened = catch_unwind(AssertUnwindSafe(|| {
+            ibrod::session::Session::resume(&dir, None, &ibrod::fluid::GpuOptions::default())
+                .map(|s| s.sim.step)
+                .map_err(|e| format!("{e:#}"))
+        }));
+        let entry = counts.entry(what).or_default();
+        match opened {
+            Err(_) => panic!("{what}: resume panicked"),
+            // Only an edit that changes nothing (a value written as it
+            // was, 0 for 0.0) may be accepted.
+            Ok(Ok(step)) => {
+                assert_eq!(step, 10, "{what}: resumed at step {step}");
+                let same =
+                    Checkpoint::decode(&bytes).unwrap() == Checkpoint::decode(&good).unwrap();
+                assert!(same, "{what}: a changed checkpoint was accepted ({edit})");
+                entry.0 += 1;
+            }
+            Ok(Err(e)) => {
+                assert!(e.len() < 2000, "{what}: a {}-byte message", e.len());
+                entry.1 += 1;
+            }
+        }
+    }
+    std::fs::write(&newest, &good).unwrap();
+    println!("checkpoint fuzz (resumed, refused): {counts:?}");
+    assert!(
+        counts.values().map(|c| c.1).sum::<usize>() > 0,
+        "{counts:?}"
+    );
 }

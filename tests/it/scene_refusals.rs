@@ -207,7 +207,7 @@ fn aliased_modes_and_spins_are_refused_with_the_limit() {
     );
     let e = refusal(&ring("perturbation_mode = 4294967295\n"));
     // 95 and 5 are the same wave on 100 points (sin 95θ = −sin 5θ there).
-    assert_has(&e, &["drawn as mode 5)", "above the 1000000"]);
+    assert_has(&e, &["drawn as mode 5)", "above the 20000"]);
     let e = refusal(&ring(
         "bend_perturbation = 0.01\nbend_perturbation_mode = 50\n",
     ));
@@ -414,7 +414,7 @@ fn intrinsic_strain_refusals_name_the_keys_and_possible_fixes() {
         &e,
         &[
             "rod[0].intrinsic_twist = 9.223372036854776e18",
-            "above the 1000000 a rod may have",
+            "above the 20000 a rod may have",
             "lower intrinsic_twist so that |(κ1, κ2, τ)| <",
         ],
     );
@@ -507,4 +507,22 @@ fn two_clamps_on_one_point_are_limited_by_their_sum() {
     );
     // On different points each is within its own limit.
     assert_eq!(refusal(&clamps(0.9 * limit, "50")), "");
+}
+
+#[test]
+fn a_rod_too_large_for_its_diagnostics_is_refused_at_once() {
+    // A million points: each diagnostics row (the first one too) would take
+    // hours of writhe; the scene is refused in milliseconds instead.
+    let text = ibrod::scene::BUILTIN
+        .iter()
+        .find(|(name, _)| *name == "whirl")
+        .map(|(_, t)| t.replace("points = 33", "points = 1000000"))
+        .unwrap();
+    let t = std::time::Instant::now();
+    let e = Scene::from_toml(&text, "big.toml").unwrap_err().to_string();
+    assert!(t.elapsed().as_secs_f64() < 5.0);
+    assert!(
+        e.contains("rod[0].points = 1000000: must be at most 20000") && e.contains("writhe"),
+        "{e}"
+    );
 }

@@ -13,8 +13,12 @@ use std::f64::consts::PI;
 /// π the square root (41) turns ambiguous).
 pub(super) const MAX_TURN_PER_SEGMENT: f64 = PI / 2.0;
 
-/// Most points a rod may have.
-pub(super) const MAX_POINTS: usize = 1_000_000;
+/// Most points a rod may have: every diagnostics row computes the rod's
+/// writhe, an exact Gauss double sum over segment pairs whose cost grows as
+/// points² (`cargo run --release --example diag_cost`: 3 s for 10 000 and
+/// 11 s for 20 000 points on 2 cores; a million would take hours per row,
+/// including the first, so the run would hang before its first step).
+pub(super) const MAX_POINTS: usize = 20_000;
 
 impl RodSpec {
     /// Every value problem of the rod `key` (`rod[i]`) in a box of edge
@@ -68,7 +72,9 @@ impl RodSpec {
             p.push(
                 &[&k],
                 format!(
-                    "{key}.points = {}: must be at most {MAX_POINTS}",
+                    "{key}.points = {}: must be at most {MAX_POINTS}: each diagnostics row computes the rod's \
+                     writhe, whose cost grows as points² (seconds at {MAX_POINTS}, hours at a million); use fewer \
+                     points (a spacing up to about h/2 keeps the rod resolved by the grid) or several rods",
                     self.points
                 ),
             );

@@ -250,12 +250,11 @@ fn mode_aliasing(p: &mut Problems, key: &str, points: usize, name: &str, k: usiz
         format!("mode {alias}")
     };
     let need = 2 * (k as u128) + 1;
-    let fix = if need <= 1_000_000 {
+    let most = super::check::MAX_POINTS;
+    let fix = if need <= most as u128 {
         format!("use points ≥ {need} or a lower {name}")
     } else {
-        format!(
-            "points ≥ {need} would be needed, above the 1000000 a rod may have, so lower {name}"
-        )
+        format!("points ≥ {need} would be needed, above the {most} a rod may have, so lower {name}")
     };
     let keys = [format!("{key}.{name}"), format!("{key}.points")];
     let deps: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
