@@ -291,3 +291,36 @@ pub fn ring_scene(n: usize) -> ibrod::scene::Scene {
     s.domain.cells = n;
     s
 }
+
+/// A `[[rod]]` table of a straight rod along z (2 cm, 17 points, a slight
+/// intrinsic curvature so it does not stay straight by symmetry) centred
+/// at (2, `y`, 2) in a 4 cm box, with `extra` appended (a clamp table).
+/// The driven, open and several-rod scenes of the resume and signal tests.
+pub fn straight_rod(name: &str, y: f64, extra: &str) -> String {
+    format!(
+        r#"
+[[rod]]
+name = "{name}"
+shape = "straight"
+points = 17
+length = 2.0
+center = [2.0, {y}, 2.0]
+direction = [0.0, 0.0, 1.0]
+bend_modulus = 1.0
+twist_modulus = 1.0
+shear_modulus = 300.0
+stretch_modulus = 300.0
+intrinsic_curvature = [0.01, 0.0]
+{extra}
+"#
+    )
+}
+
+/// A motor at a rod's start (append to [`straight_rod`]).
+pub const MOTOR: &str = r#"
+[[rod.clamp]]
+at = "start"
+stiffness = 10.0
+rotational_stiffness = 20.0
+spin = 2.0
+"#;

@@ -4,6 +4,7 @@
 //! resumed after completing, and from files written before the clamp
 //! columns were named.
 
+use crate::common::{MOTOR, straight_rod as straight};
 use ibrod::fluid::{Backend, GpuOptions};
 use ibrod::run::{Control, StopCause};
 use ibrod::scene::Scene;
@@ -11,34 +12,6 @@ use ibrod::session::Session;
 use std::path::Path;
 
 const STEPS: u64 = 60;
-
-fn straight(name: &str, z: f64, clamp: &str) -> String {
-    format!(
-        r#"
-[[rod]]
-name = "{name}"
-shape = "straight"
-points = 17
-length = 2.0
-center = [2.0, {z}, 2.0]
-direction = [0.0, 0.0, 1.0]
-bend_modulus = 1.0
-twist_modulus = 1.0
-shear_modulus = 300.0
-stretch_modulus = 300.0
-intrinsic_curvature = [0.01, 0.0]
-{clamp}
-"#
-    )
-}
-
-const MOTOR: &str = r#"
-[[rod.clamp]]
-at = "start"
-stiffness = 10.0
-rotational_stiffness = 20.0
-spin = 2.0
-"#;
 
 const RING: &str = r#"
 [[rod]]

@@ -6,7 +6,7 @@
 //! diagnostics of a run that never stopped. SIGUSR1 writes a checkpoint and
 //! the run goes on.
 
-use crate::common::{Rng, ibrod};
+use crate::common::{MOTOR, Rng, ibrod, straight_rod};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -16,25 +16,6 @@ const STEPS: u64 = 1500;
 /// A motor-driven rod beside an open free rod and a ring: every optional
 /// column of diagnostics.csv, and clamps that a resume must rebuild.
 fn scene(dir: &Path) -> PathBuf {
-    let rod = |name: &str, y: f64, clamp: &str| {
-        format!(
-            r#"
-[[rod]]
-name = "{name}"
-shape = "straight"
-points = 17
-length = 2.0
-center = [2.0, {y}, 2.0]
-direction = [0.0, 0.0, 1.0]
-bend_modulus = 1.0
-twist_modulus = 1.0
-shear_modulus = 300.0
-stretch_modulus = 300.0
-intrinsic_curvature = [0.01, 0.0]
-{clamp}"#
-        )
-    };
-    let motor = "[[rod.clamp]]\nat = \"start\"\nstiffness = 10.0\nrotational_stiffness = 20.0\nspin = 2.0\n";
     let text = format!(
         r#"name = "signals"
 [domain]
@@ -64,8 +45,8 @@ diagnostics_every = 10
 checkpoint_every = 400
 "#,
         end = STEPS as f64 * 0.001,
-        a = rod("driven", 0.7, motor),
-        b = rod("free", 3.3, ""),
+        a = straight_rod("driven", 0.7, MOTOR),
+        b = straight_rod("free", 3.3, ""),
     );
     let p = dir.join("signals.toml");
     std::fs::write(&p, text).unwrap();
