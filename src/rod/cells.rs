@@ -149,7 +149,10 @@ impl CellList {
     /// each once (in a box one or two cubes across, several offsets name
     /// the same cube), in ascending order.
     pub fn neighbours(&self, key: [i64; 3]) -> impl Iterator<Item = usize> + '_ {
-        let mut found: Vec<usize> = Vec::with_capacity(27);
+        // A fixed array, not a Vec: the passage check asks once per cell
+        // every step.
+        let mut found = [0usize; 27];
+        let mut n = 0;
         for dz in -1..=1i64 {
             for dy in -1..=1i64 {
                 for dx in -1..=1i64 {
@@ -162,15 +165,23 @@ impl CellList {
                         k = k.map(|v| v.rem_euclid(m));
                     }
                     if let Ok(i) = self.cells.binary_search_by(|c| c.0.cmp(&k)) {
-                        found.push(i);
+                        found[n] = i;
+                        n += 1;
                     }
                 }
             }
         }
         if self.wrap.is_some() {
-            found.sort_unstable();
-            found.dedup();
+            found[..n].sort_unstable();
+            let mut kept = 0;
+            for j in 0..n {
+                if kept == 0 || found[j] != found[kept - 1] {
+                    found[kept] = found[j];
+                    kept += 1;
+                }
+            }
+            n = kept;
         }
-        found.into_iter()
+        found.into_iter().take(n)
     }
 }

@@ -324,3 +324,22 @@ stiffness = 10.0
 rotational_stiffness = 20.0
 spin = 2.0
 "#;
+
+/// The top of a test scene file: a 10 cm box of 32³ cells, the paper's
+/// fluid and Δt; `[[rod]]` tables follow.
+pub const SCENE_HEAD: &str = r#"
+name = "test scene"
+[domain]
+length = 10.0
+cells = 32
+[fluid]
+density = 1.0
+viscosity = 0.01
+[time]
+dt = 0.01
+end = 1.0
+"#;
+
+/// The paper's moduli, as rod-table lines.
+pub const SCENE_MATERIAL: &str =
+    "bend_modulus = 0.3\ntwist_modulus = 0.2\nshear_modulus = 54.0\nstretch_modulus = 54.0\n";

@@ -11,21 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
-const HEAD: &str = r#"
-name = "refusals"
-[domain]
-length = 10.0
-cells = 32
-[fluid]
-density = 1.0
-viscosity = 0.01
-[time]
-dt = 0.01
-end = 1.0
-"#;
-
-const MATERIAL: &str =
-    "bend_modulus = 0.3\ntwist_modulus = 0.2\nshear_modulus = 54.0\nstretch_modulus = 54.0\n";
+use crate::common::{SCENE_HEAD as HEAD, SCENE_MATERIAL as MATERIAL};
 
 fn ring(extra: &str) -> String {
     format!(

@@ -5,21 +5,7 @@
 use ibrod::scene::{Scene, Shape};
 use std::io::Write;
 
-const HEAD: &str = r#"
-name = "shapes"
-[domain]
-length = 10.0
-cells = 32
-[fluid]
-density = 1.0
-viscosity = 0.01
-[time]
-dt = 0.01
-end = 1.0
-"#;
-
-const MATERIAL: &str =
-    "bend_modulus = 0.3\ntwist_modulus = 0.2\nshear_modulus = 54.0\nstretch_modulus = 54.0\n";
+use crate::common::{SCENE_HEAD as HEAD, SCENE_MATERIAL as MATERIAL};
 
 fn straight(extra: &str) -> String {
     format!(
