@@ -159,19 +159,29 @@ pub struct Driven {
     pub settle_end: f64,
     /// Grids of the rigid-mobility box trend, at h = 0.25 cm.
     pub box_cells: Vec<usize>,
+    /// (L cm, cells) of the stiff rod's slenderness sweep at h = 0.25 cm,
+    /// box = 4L.
+    pub slender: Vec<(f64, usize)>,
     /// bend_modulus values of the flexible settling sweep.
     pub flex_bends: Vec<f64>,
     /// End time of each flexible run, s.
     pub flex_end: f64,
-    /// Motor rates of the whirl sweep, rad/s.
-    pub whirl_rates: Vec<f64>,
-    /// End time of each whirl run, s.
-    pub whirl_end: f64,
     /// bend = twist modulus of the whirl study's rod.
     pub whirl_modulus: f64,
-    /// Hysteresis legs (from, to) rad/s: whirl at `from` for `whirl_end`,
-    /// then slow the motor to `to` for another `whirl_end`.
-    pub whirl_down: Vec<(f64, f64)>,
+    /// Motor rates of the growth-rate sweep on the scene's grid, rad/s.
+    pub growth_rates: Vec<f64>,
+    /// End time of each growth run, s.
+    pub growth_end: f64,
+    /// The coarser grid of the slenderness comparison (None: not run).
+    pub coarse_cells: Option<usize>,
+    pub coarse_rates: Vec<f64>,
+    pub coarse_end: f64,
+    /// Hysteresis legs (from, to) rad/s: whirl at `from` for
+    /// `hysteresis_first` s, then slow the motor to `to` for
+    /// `hysteresis_leg` s (run only where σ(to) < 0 was measured).
+    pub hysteresis: Vec<(f64, f64)>,
+    pub hysteresis_first: f64,
+    pub hysteresis_leg: f64,
 }
 
 impl Driven {
@@ -181,12 +191,18 @@ impl Driven {
             cells: None,
             settle_end: 10.0,
             box_cells: vec![32, 64, 128],
-            flex_bends: vec![0.1, 0.4, 1.6, 6.4],
+            slender: vec![(2.0, 32), (4.0, 64), (8.0, 128)],
+            flex_bends: vec![0.1, 0.4, 1.6, 6.4, 25.6],
             flex_end: 40.0,
-            whirl_rates: vec![1.0, 2.0, 3.0, 4.0, 6.0, 8.0],
-            whirl_end: 20.0,
             whirl_modulus: 10.0,
-            whirl_down: vec![(4.0, 3.0), (4.0, 2.0)],
+            growth_rates: vec![0.5, 1.0, 1.25, 1.5, 2.0, 3.0],
+            growth_end: 60.0,
+            coarse_cells: Some(16),
+            coarse_rates: vec![0.2, 0.3, 0.4],
+            coarse_end: 80.0,
+            hysteresis: vec![(3.0, 1.25), (3.0, 0.5)],
+            hysteresis_first: 40.0,
+            hysteresis_leg: 60.0,
         }
     }
 
@@ -196,12 +212,18 @@ impl Driven {
             cells: Some(SMOKE_CELLS),
             settle_end: 0.1,
             box_cells: vec![16],
+            slender: vec![(2.0, 32)],
             flex_bends: vec![0.1, 1.6],
             flex_end: 0.1,
-            whirl_rates: vec![2.0, 32.0],
-            whirl_end: 0.1,
             whirl_modulus: 10.0,
-            whirl_down: vec![(32.0, 2.0)],
+            growth_rates: vec![0.5, 3.0],
+            growth_end: 0.5,
+            coarse_cells: None,
+            coarse_rates: vec![],
+            coarse_end: 0.5,
+            hysteresis: vec![(3.0, 0.5)],
+            hysteresis_first: 0.2,
+            hysteresis_leg: 0.2,
         }
     }
 }

@@ -1,8 +1,10 @@
 //! The driven-rod rows of VALIDATION.md: a stiff rod settling broadside
 //! and end-on under its own weight (against slender-body theory and the
 //! rigid-rod mobility of the same δ rod in boxes of growing size), the U of
-//! a flexible rod settling broadside over the elasto-gravitation number,
-//! and the twirling→whirling transition of a rod turned by a motor.
+//! a flexible rod settling broadside over the elasto-gravitation number
+//! (against the model's own weakly flexible prediction, `flexible_u`), and
+//! the twirling→whirling transition of a rod turned by a motor
+//! (`whirling`).
 //!
 //! The settling speeds in larger boxes are steady Stokes solves (as in
 //! [`open_rods`]): a stiff rod settles as a rigid body, so its speed is
@@ -22,11 +24,9 @@ use ibrod::run::Schedule;
 use ibrod::scene::Scene;
 use ibrod::session::Session;
 use std::fmt::Write as _;
+use std::path::Path;
 use std::time::Instant;
 
-/// ω_c ζ_r L²/A of the twirling-to-whirling transition of a clamped-free
-/// rod turned at its clamp, as restated (see the row's citation).
-const WHIRL_CRITICAL: f64 = 8.9;
 /// Stretch and shear moduli of the whirl study's rod, dyne: at the scene's
 /// 100 a fast motor stretches the rod by tens of percent; at 1000 by 3% at
 /// ω = 8 rad/s (A = 10), so 3000 keeps it near 1%.
@@ -142,13 +142,39 @@ pub fn rigid_drag(
     e: DVec3,
     viscosity: f64,
 ) -> Result<(f64, f64)> {
+    let r = rigid_loads(cells, h, points, ds, e, viscosity, [0.0, 0.0])?;
+    let len = points as f64 * ds;
+    let drag = |load: &[f64]| load.iter().sum::<f64>() * ds / len;
+    Ok((drag(&r.force), drag(&r.forces_only)))
+}
+
+/// The load densities that move the δ rod rigidly at unit speed along `e`
+/// (see [`rigid_drag`]): force f_j·e and torque n_j·a with a = x × e (the
+/// generalized IB rod), and the force alone (the plain IB rod).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidLoads {
+    pub force: Vec<f64>,
+    /// Zero along the axis, where no torque couples.
+    pub torque: Vec<f64>,
+    pub forces_only: Vec<f64>,
+}
+
+pub fn rigid_loads(
+    cells: usize,
+    h: f64,
+    points: usize,
+    ds: f64,
+    e: DVec3,
+    viscosity: f64,
+    offset: [f64; 2],
+) -> Result<RigidLoads> {
     let setup = DragSetup {
         cells,
         h,
         c: h,
         ds,
         points,
-        offset: [0.0, 0.0],
+        offset,
         viscosity,
         kernel: Default::default(),
     };
@@ -175,14 +201,19 @@ pub fn rigid_drag(
             }
         }
     }
-    let len = points as f64 * ds;
-    let drag = |load: &[f64]| load[..points].iter().sum::<f64>() * ds / len;
     let mut rhs = vec![0.0; unknowns];
     rhs[..points].fill(1.0);
-    let with_torque = drag(&solve_dense(g.clone(), rhs));
+    let both = solve_dense(g.clone(), rhs);
     let m: Vec<Vec<f64>> = g[..points].iter().map(|r| r[..points].to_vec()).collect();
-    let forces_only = drag(&solve_dense(m, vec![1.0; points]));
-    Ok((with_torque, forces_only))
+    Ok(RigidLoads {
+        force: both[..points].to_vec(),
+        torque: if couples {
+            both[points..].to_vec()
+        } else {
+            vec![0.0; points]
+        },
+        forces_only: solve_dense(m, vec![1.0; points]),
+    })
 }
 
 /// The U of a flexible settling rod: (mean z of the two ends − z of the
@@ -228,50 +259,6 @@ pub fn flexible(b: &Driven, bend: f64, end: f64, backend: &Backend) -> Result<Fl
     })
 }
 
-/// A whirl run: the free end's distance from the motor's axis over L, at
-/// a few times, its precession (azimuth turned over the last quarter) and
-/// the largest length change seen.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Whirl {
-    pub rate: f64,
-    /// (t, r_end/L) samples.
-    pub samples: Vec<(f64, f64)>,
-    /// Azimuth of the free end turned over the last quarter of the run, rad.
-    pub precession: f64,
-    pub stretch: f64,
-}
-
-impl Whirl {
-    /// The largest r_end/L over the second half of the run.
-    pub fn late_max(&self) -> f64 {
-        let k = self.samples.len();
-        self.samples[k / 2..]
-            .iter()
-            .map(|s| s.1)
-            .fold(f64::NAN, f64::max)
-    }
-    /// Whirling: the free end left the axis by more than 0.05 L in the
-    /// second half of the run (the seed's bend alone is 2e-3 L).
-    pub fn whirls(&self) -> bool {
-        self.late_max() > 0.05
-    }
-
-    /// r_end/L at t/4, t/2, 3t/4 and t, for the tables.
-    fn quarters(&self) -> String {
-        [1, 3, 5, 7]
-            .iter()
-            .filter_map(|&i| self.samples.get(i))
-            .map(|s| format!("{:.4}", s.1))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-}
-
-/// The regime's name in the tables.
-fn regime(whirls: bool) -> &'static str {
-    if whirls { "whirling" } else { "twirling" }
-}
-
 /// The whirl study's scene: `whirl` with a tiny intrinsic curvature
 /// (κ1 = 1e-3 /cm) to seed the bending mode reproducibly, bend = twist
 /// modulus `modulus`, stretch and shear raised to 3000 (the length held),
@@ -291,80 +278,102 @@ pub fn whirl_scene(b: &Driven, rate: f64) -> Result<Scene> {
     Ok(sc)
 }
 
-/// Run the whirl study at `rate` to `end`, sampling 8 times.
-pub fn whirl(b: &Driven, rate: f64, end: f64, backend: &Backend) -> Result<Whirl> {
-    whirl_legs(b, rate, None, end, backend)
-}
-
-/// The hysteresis leg: whirl at `from` to `end`, then slow the motor to
-/// `to` (its angle continuous) and run another `end`; the samples are the
-/// second leg's. A rod that still whirls at a rate where the run from rest
-/// twirls is on the other branch of a hysteresis loop.
-pub fn whirl_down(b: &Driven, from: f64, to: f64, end: f64, backend: &Backend) -> Result<Whirl> {
-    whirl_legs(b, from, Some(to), end, backend)
-}
-
-fn whirl_legs(
+/// The stiff rod's settling over its slenderness at fixed h and Δs, each in
+/// a box of 4L, Hasimoto-corrected to unbounded fluid, against Tirado's
+/// cylinder and Chwang & Wu's inscribed spheroid at the δ line's radii.
+fn slenderness(
     b: &Driven,
-    rate: f64,
-    then: Option<f64>,
-    end: f64,
-    backend: &Backend,
-) -> Result<Whirl> {
-    let sc = whirl_scene(b, rate)?;
-    let len = sc.rod[0].straight().map_or(4.0, |s| s.length);
-    let mut s = Session::detached(&sc, backend, Schedule::NEVER)?;
-    let x0 = s.sim.rods[0].rod.x.clone();
-    let axis = (x0[1] - x0[0]).normalize();
-    let base = x0[0];
-    let l0 = s.sim.diagnostics().rods[0].length;
-    let n = steps(&sc, end);
-    let mut first = 0;
-    if let Some(to) = then {
-        advance(&mut s, n, "whirl run (first leg)")?;
-        let t = s.sim.time();
-        match s.sim.rods[0]
-            .drive
-            .as_mut()
-            .and_then(|d| d.clamps.first_mut())
-        {
-            Some(c) => c.set_spin_at(t, to),
-            None => bail!("the whirl scene has no motor clamp"),
-        }
-        first = n;
+    h: f64,
+    ds: f64,
+    f: f64,
+    mu: f64,
+    md: &mut String,
+    verdicts: &mut Vec<crate::report::Verdict>,
+) -> Result<()> {
+    if b.slender.is_empty() {
+        return Ok(());
     }
-    let mut samples = Vec::new();
-    let mut stretch: f64 = 0.0;
-    let mut azimuth = Vec::new();
-    // A frame across the axis for the free end's azimuth.
-    let u = axis.any_orthonormal_vector();
-    let v = axis.cross(u);
-    for k in 1..=8u64 {
-        advance(&mut s, first + n * k / 8, "whirl run")?;
-        let x = &s.sim.rods[0].rod.x;
-        let d = x[x.len() - 1] - base;
-        let across = d - d.dot(axis) * axis;
-        samples.push(((n * k / 8) as f64 * sc.time.dt, across.length() / len));
-        azimuth.push(across.dot(v).atan2(across.dot(u)));
-        let l = s.sim.diagnostics().rods[0].length;
-        stretch = stretch.max((l / l0 - 1.0).abs());
+    let line = crate::line_drag::line_drag(b.slender[0].1, h, h, ds, [0.0, 0.0])?;
+    let (a_perp, a_par) = (line.radii[0], line.radii[1]);
+    let _ = writeln!(
+        md,
+        "\n*Slenderness*, at h = c = {h} cm and Δs = {ds} cm, each rod in a box of 4L, rigid mobility with torques \
+         and (in brackets) forces alone, Hasimoto-corrected to unbounded fluid: speeds U∞ in cm/s under f = {f} \
+         dyne/cm. Theory at a⊥ = {a_perp:.4} cm, a∥ = {a_par:.4} cm (the δ line's radii; L = l·Δs): Tirado & García \
+         de la Torre's cylinder (Table I), and a bracket from below, the prolate spheroid of the same length and \
+         equatorial radius (A. T. Chwang & T. Y. Wu, J. Fluid Mech. 67, 787 (1975); the closed forms as coded in a \
+         public Python module that cites them: F = 6πμ(L/2)U·C with C∥ = (8/3)e³/(−2e + (1+e²)L_e), C⊥ = \
+         (16/3)e³/(2e + (3e²−1)L_e), L_e = ln((1+e)/(1−e)); checked here against their slender limits). The \
+         torque share: how much slower the generalized-IB rod settles broadside than the same rod with forces \
+         alone.\n\n\
+         | L (cm) | p = L/2a⊥ | grid, box | broadside U∞ (forces only) | Tirado ⊥ | spheroid ⊥ | ours / Tirado ⊥ | end-on U∞ | Tirado ∥ | spheroid ∥ | ours / Tirado ∥ | end-on / broadside: ours, Tirado, spheroid | torque share ⊥ |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    let mut rows = Vec::new();
+    for &(len, cells) in &b.slender {
+        let points = (len / ds).round() as usize + 1;
+        let loaded = points as f64 * ds;
+        let weight = f * (points - 1) as f64 * ds;
+        let bx = cells as f64 * h;
+        let t0 = Instant::now();
+        let (zp, zp_f) = rigid_drag(cells, h, points, ds, DVec3::Z, mu)?;
+        let (zl, _) = rigid_drag(cells, h, points, ds, DVec3::X, mu)?;
+        log::info!(
+            "  driven: slender rod L = {len} at {cells}³ ({:.0} s)",
+            t0.elapsed().as_secs_f64()
+        );
+        let speed = |z: f64| open_rods::unbounded_speed(weight / (z * loaded), weight, mu, bx);
+        let (up, up_f, ul) = (speed(zp), speed(zp_f), speed(zl));
+        let (tp, _) = cylinder_drag(loaded, a_perp, mu);
+        let (_, tl) = cylinder_drag(loaded, a_par, mu);
+        let (sp, _) = open_rods::spheroid_drag(loaded, a_perp, mu);
+        let (_, sl) = open_rods::spheroid_drag(loaded, a_par, mu);
+        let u = |z: f64| weight / (z * loaded);
+        let _ = writeln!(
+            md,
+            "| {len} | {:.2} | {cells}³, {bx:.0} cm | {up:.5} ({up_f:.5}) | {:.5} | {:.5} | {:.3} | {ul:.5} | {:.5} | \
+             {:.5} | {:.3} | {:.3}, {:.3}, {:.3} | {:+.1}% |",
+            loaded / (2.0 * a_perp),
+            u(tp),
+            u(sp),
+            up / u(tp),
+            u(tl),
+            u(sl),
+            ul / u(tl),
+            ul / up,
+            tp / tl,
+            sp / sl,
+            100.0 * (up / up_f - 1.0)
+        );
+        rows.push((len, up / u(tp), ul / u(tl), ul / up, tp / tl));
     }
-    // Unwrapped azimuth change over the last two samples (a quarter).
-    let k = azimuth.len();
-    let mut dphi = azimuth[k - 1] - azimuth[k - 3];
-    dphi =
-        (dphi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-    Ok(Whirl {
-        rate: then.unwrap_or(rate),
-        samples,
-        precession: dphi,
-        stretch,
-    })
+    if let (Some(first), Some(last)) = (rows.first(), rows.last()) {
+        let within = rows.iter().all(|r| (r.3 / r.4 - 1.0).abs() < 0.05);
+        let _ = writeln!(
+            md,
+            "\nFrom L = {} to {} cm the ratio to Tirado's cylinder moves from {:.3} to {:.3} broadside and from \
+             {:.3} to {:.3} end-on; the end-on/broadside ratio from {:.3} to {:.3} against Tirado's {:.3} to {:.3}.",
+            first.0, last.0, first.1, last.1, first.2, last.2, first.3, last.3, first.4, last.4
+        );
+        verdicts.push((
+            Some(within),
+            format!(
+                "stiff settling over L = {}…{} cm (unbounded, a⊥ = a∥ = {:.3}c): end-on/broadside {} against \
+                 Tirado's {} (5%)",
+                first.0,
+                last.0,
+                a_perp / h,
+                rows.iter().map(|r| format!("{:.3}", r.3)).collect::<Vec<_>>().join(", "),
+                rows.iter().map(|r| format!("{:.3}", r.4)).collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Run every driven-rod study and write the section's Markdown (without
 /// its markers).
-pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
+pub fn run(b: &Driven, work: &Path, backend: &Backend) -> Result<Section> {
     let kind = backend.kind;
     let mut md = String::new();
     let mut verdicts = Vec::new();
@@ -408,9 +417,6 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
     let zr = open_rods::rotational_drag(&setup)?;
     let rh = hydrodynamic_radius(zr.mid, mu);
     let loaded = points as f64 * ds;
-    let (zp, zl) = cylinder_drag(loaded, rh, mu);
-    let p = loaded / (2.0 * rh);
-    let (gp, gl) = open_rods::tirado_gammas(p);
 
     // Row 1: stiff settling.
     let _ = writeln!(
@@ -443,22 +449,32 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
         .map(|v| (v / phase_mean - 1.0).abs())
         .fold(0.0, f64::max);
     let ratio = endon.speed / broad.speed;
+    // The δ line's own translational radii (open-rod rows): the cylinder
+    // the theory compares with has the radius of each motion's drag.
+    let line = crate::line_drag::line_drag(cells, h, h, ds, [0.0, 0.0])?;
+    let (a_perp, a_par) = (line.radii[0], line.radii[1]);
+    let (zp, _) = cylinder_drag(loaded, a_perp, mu);
+    let (_, zl) = cylinder_drag(loaded, a_par, mu);
+    let (gp, _) = open_rods::tirado_gammas(loaded / (2.0 * a_perp));
+    let (_, gl) = open_rods::tirado_gammas(loaded / (2.0 * a_par));
     let sbt_ratio = zp / zl;
     let _ = writeln!(
         md,
         "Weight f = {weight} dyne/cm on every point (bend modulus 100: rigid). Settling speed: −mean U_z of the \
          points at t = {:.1} s (and at {:.1} s, to show how steady it is). Theory: a rigid cylinder of length \
-         L = l·Δs = {loaded:.3} cm and radius a = r_h = {rh:.4} cm (from this rod's mid-rod ζ_r = {:.4} dyne·s, \
-         steady solve as in the open-rod rows; p = L/2a = {p:.2}) in unbounded fluid: U = f/ζ with \
-         ζ⊥ = 4πμ/(ln p + γ⊥), ζ∥ = 2πμ/(ln p + γ∥), γ⊥ = {gp:.3}, γ∥ = {gl:.3} from M. M. Tirado & J. García \
-         de la Torre, J. Chem. Phys. 71, 2581 (1979), Table I. Slender-body theory (formalised by G. K. Batchelor \
-         and by R. G. Cox, J. Fluid Mech. 1970) at leading order in 1/ln p: end-on/broadside = ζ⊥/ζ∥ → 2 as \
-         p → ∞ (the same formulas' limit). *Rigid mobility*: the same δ rod moving rigidly in the same periodic box, from {} steady Stokes \
+         L = l·Δs = {loaded:.3} cm in unbounded fluid, at the δ line's own translational radii a⊥ = {a_perp:.4} cm \
+         and a∥ = {a_par:.4} cm (an infinite periodic line of the same δ and Δs held still at {cells}³, inverted \
+         with the square-array series, as in the open-rod rows; the rotational radius r_h = {rh:.4} cm from \
+         ζ_r = {:.4} dyne·s is a different radius and the wrong one here): U = f/ζ with ζ⊥ = 4πμ/(ln p + γ⊥), \
+         ζ∥ = 2πμ/(ln p + γ∥), p = L/2a = {:.2}, γ⊥ = {gp:.3}, γ∥ = {gl:.3} from M. M. Tirado & J. García de la \
+         Torre, J. Chem. Phys. 71, 2581 (1979), Table I (the slenderness sweep below takes it to unbounded fluid \
+         and other lengths). *Rigid mobility*: the same δ rod moving rigidly in the same periodic box, from {} steady Stokes \
          solves of its point mobility for forces and torques (speed = W/F with F the total force of the rigid \
          motion at unit speed and W = f·(l−1)Δs, the run's total weight: its two end points carry half).\n",
         endon.t_end,
         endon.t_earlier,
         zr.mid,
+        loaded / (2.0 * a_perp),
         2 * points
     );
     let (rig_p, force_p) = rigid_drag(cells, h, points, ds, DVec3::Z, mu)?;
@@ -490,7 +506,7 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
     );
     let _ = writeln!(
         md,
-        "| end-on / broadside | {ratio:.3} | {:.3} | {:.3} | {sbt_ratio:.3} (→ 2 as p → ∞) |",
+        "| end-on / broadside | {ratio:.3} | {:.3} | {:.3} | {sbt_ratio:.3} |",
         rig_p / rig_l,
         force_p / force_l
     );
@@ -541,21 +557,23 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
     );
     let _ = writeln!(
         md,
-        "| grid | box (cm) | broadside speed | end-on speed | end-on / broadside | broadside / unbounded theory |\n|---|---|---|---|---|---|"
+        "| grid | box B (cm) | broadside speed | end-on speed | end-on / broadside | broadside, Hasimoto-corrected | end-on, Hasimoto-corrected |\n|---|---|---|---|---|---|---|"
     );
+    let w_total = f_eff * loaded;
     let mut trend = Vec::new();
     for &n in &b.box_cells {
         let (p_, _) = rigid_drag(n, h, points, ds, DVec3::Z, mu)?;
         let (l_, _) = rigid_drag(n, h, points, ds, DVec3::X, mu)?;
-        trend.push((n as f64 * h, f_eff / p_, f_eff / l_));
+        let bx = n as f64 * h;
+        trend.push((bx, f_eff / p_, f_eff / l_));
         let _ = writeln!(
             md,
-            "| {n}³ | {:.0} | {:.5} | {:.5} | {:.3} | {:.3} |",
-            n as f64 * h,
+            "| {n}³ | {bx:.0} | {:.5} | {:.5} | {:.3} | {:.5} | {:.5} |",
             f_eff / p_,
             f_eff / l_,
             p_ / l_,
-            zp / p_
+            open_rods::unbounded_speed(f_eff / p_, w_total, mu, bx),
+            open_rods::unbounded_speed(f_eff / l_, w_total, mu, bx),
         );
     }
     if trend.len() >= 2 {
@@ -566,11 +584,20 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
         let (pe, le) = (ext(p1, p2), ext(l1, l2));
         let _ = writeln!(
             md,
-            "| ∞ (∝ 1/box from the two largest) | | {pe:.5} | {le:.5} | {:.3} | {:.3} |",
+            "| ∞ (∝ 1/box from the two largest) | | {pe:.5} | {le:.5} | {:.3} | | |",
             le / pe,
-            pe * zp / f_eff
+        );
+        let _ = writeln!(
+            md,
+            "\nHasimoto-corrected: U∞ = U_B + ξW/(6πμB), ξ = {} (H. Hasimoto, J. Fluid Mech. 5, 317 (1959): the \
+             periodic images of a body small against the box act on it as a lattice of Stokeslets of its total force \
+             W; the constant as the public UAMMD test scripts use it, D_PBC = D₀(1 − 2.837297 a/B), whose leading term \
+             Hasimoto's 1.7601φ^(1/3) is). It needs only the weight, and from B = 4L on it agrees with the two-box \
+             extrapolation to the digits above: the slenderness sweep uses it at B = 4L.",
+            open_rods::HASIMOTO_XI
         );
     }
+    slenderness(b, h, ds, weight, mu, &mut md, &mut verdicts)?;
     let agree = (broad.speed * rig_p / f_eff - 1.0).abs() < 0.02
         && (endon.speed * rig_l / f_eff - 1.0).abs() < 0.02;
     verdicts.push((
@@ -584,6 +611,33 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
 
     // Row 2: flexible settling.
     let _ = writeln!(md, "\n### Flexible sedimentation: the U\n");
+    let sc_f = scene("sediment-flexible", b)?;
+    let rod_f = sc_f.build_rod(0).rod;
+    // The model's weakly flexible U (flexible_u), per A (the shear springs
+    // add a part that does not scale with 1/A), at two phases of the
+    // lattice across the axis: the rod settles through it.
+    let rigid: Vec<RigidLoads> = [0.0, 0.5]
+        .iter()
+        .map(|&dz| {
+            rigid_loads(
+                cells,
+                h,
+                rod_f.points(),
+                rod_f.ds,
+                DVec3::NEG_Z,
+                mu,
+                [0.0, dz],
+            )
+        })
+        .collect::<Result<_>>()?;
+    let model_at = |a: f64| -> Result<(f64, f64)> {
+        let mut rod = rod_f.clone();
+        rod.material.a1 = a;
+        rod.material.a2 = a;
+        let c0 = crate::flexible_u::u_coefficient(&rod, weight, &rigid[0])?.0;
+        let c1 = crate::flexible_u::u_coefficient(&rod, weight, &rigid[1])?.0;
+        Ok((0.5 * (c0 + c1), (c0 - c1).abs() / (c0 + c1)))
+    };
     let _ = writeln!(
         md,
         "`sediment-flexible` with its bend (and twist) modulus A varied; elasto-gravitation number \
@@ -593,27 +647,46 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
          still deepening where the two columns differ). Literature: L. Li, H. Manikantan, D. Saintillan & \
          S. E. Spagnolie, J. Fluid Mech. 735, 705 (2013), \"The sedimentation of flexible filaments\": in the \
          weakly flexible regime a multiple-scale expansion gives the shape, a small U whose depth grows \
-         linearly with their elasto-gravitation number (their abstract; their coefficient and the B where the \
-         linear law fails were not found in the stored text we could search, so the row checks the trend only: \
-         deflection/B constant at small B).\n",
+         linearly with their elasto-gravitation number (their abstract). Their coefficient was not in the text \
+         we could search, so the prediction is built from the model itself. *Model*: a settling rod whose shape \
+         no longer changes moves rigidly, so the loads it applies to the fluid are U times the rigid loads \
+         (f_j, n_j) of its grand mobility with torques (as in the stiff row), and its elastic loads make up \
+         the difference from the weight: F_el + f_g = U f, N_el = U n. To first order F_el, N_el = J q, with J \
+         the Jacobian of the discrete loads (51)–(52) of the straight rod (central differences, symmetric: \
+         −Δs⁻¹ times the energy's Hessian) and q the points' heights and the triads' turns in the plane of the \
+         U; the rigid translation and turn are J's null space, which the balanced loads leave alone. The depth \
+         is then linear in the weight; with bending alone it would be a constant times B, and the rod's shear \
+         springs ({} dyne) add a part that does not scale with 1/A, so the model is solved at each A (the mean \
+         of the rod's axis on grid nodes and midway between them, which differ by at most {:.2}%: it settles \
+         through both).\n",
         b.flex_end,
-        (4.730f64 / len).powi(4) / zp
+        (4.730f64 / len).powi(4) / zp,
+        rod_f.material.b1,
+        100.0
+            * b.flex_bends
+                .iter()
+                .map(|&a| model_at(a).map(|m| m.1))
+                .collect::<Result<Vec<_>>>()?
+                .into_iter()
+                .fold(0.0, f64::max)
     );
     let _ = writeln!(
         md,
-        "| A (dyne·cm²) | B = fL³/A | deflection/L at t/2 | deflection/L at t | deflection/(L·B) | settling speed (cm/s) | length change |\n|---|---|---|---|---|---|---|"
+        "| A (dyne·cm²) | B = fL³/A | deflection/L at t/2 | deflection/L at t | deflection/(L·B) | model | run / model | settling speed (cm/s) | length change |\n|---|---|---|---|---|---|---|---|---|"
     );
     let mut flexes = Vec::new();
     for &a in &b.flex_bends {
         let f = flexible(b, a, b.flex_end, backend)?;
         let _ = writeln!(
             md,
-            "| {} | {:.0} | {:.4} | {:.4} | {:.2e} | {:.5} | {:+.1e} |",
+            "| {} | {} | {:.5} | {:.5} | {:.3e} | {:.3e} | {:.3} | {:.5} | {:+.1e} |",
             a,
             f.b_number,
             f.deflection_half,
             f.deflection,
             f.deflection / f.b_number,
+            model_at(a)?.0,
+            f.deflection / f.b_number / model_at(a)?.0,
             f.speed,
             f.stretch
         );
@@ -621,153 +694,25 @@ pub fn run(b: &Driven, backend: &Backend) -> Result<Section> {
     }
     let mut by_b = flexes.clone();
     by_b.sort_by(|x, y| x.b_number.total_cmp(&y.b_number));
-    let grows = by_b.windows(2).all(|w| w[1].deflection > w[0].deflection);
+    // The smallest B is the weakly flexible limit the model is for.
+    let ratio_at =
+        |f: &Flex| -> Result<f64> { Ok(f.deflection / f.b_number / model_at(f.bend)?.0) };
+    let ratios: Vec<f64> = by_b.iter().map(ratio_at).collect::<Result<_>>()?;
+    let ok = ratios.first().is_some_and(|r| (r - 1.0).abs() < 0.05);
     verdicts.push((
-        Some(grows),
+        Some(ok),
         format!(
-            "flexible settling: deflection/L {} with B ({})",
-            if grows { "grows" } else { "does not grow" },
+            "flexible settling: the U's depth over the model's weakly flexible prediction {} (5% at the smallest B)",
             by_b.iter()
-                .map(|f| format!("B={:.0}: {:.4}", f.b_number, f.deflection))
+                .zip(&ratios)
+                .map(|(f, r)| format!("B={}: {r:.3}", f.b_number))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
     ));
 
-    // Row 3: whirling.
-    let _ = writeln!(md, "\n### Whirling: a rod turned by a motor at its base\n");
-    let a = b.whirl_modulus;
-    let zr_l2_a = zr.mid * len * len / a;
-    let _ = writeln!(
-        md,
-        "`whirl` with, for this study, bend modulus A = twist modulus C = {a} dyne·cm² (ten times the scene's, \
-         so the slowest clamped-free bending mode, rate A(1.875/L)⁴/ζ⊥ ≈ {:.3} s⁻¹, relaxes within the run), \
-         stretch and shear moduli raised to {WHIRL_STIFF} dyne (so the length holds), and a seed: intrinsic curvature \
-         κ = (1e-3, 0) cm⁻¹ (a perfectly straight rod leaves twirling only from round-off); the motor rate ω \
-         varied, each run to t = {:.0} s. r_end: the free end's distance from the motor's axis, over L. \
-         Whirling: the largest r_end/L over the second half of the run (samples every t/8) \
-         exceeds 0.05; twirling: it stays near the seed's bend (κL²/2L = {:.1e}). Azimuth: the free end's \
-         angle about the axis turned between 3t/4 and t (wrapped to ±π; a whirling rod precesses). Dimensionless rate ω ζ_r L²/A with ζ_r = {:.4} dyne·s (mid-rod, steady solve) and \
-         L = {len} cm. Literature: C. W. Wolgemuth, T. R. Powers & R. E. Goldstein, Phys. Rev. Lett. 84, 1623 \
-         (2000), \"Twirling and whirling: viscous dynamics of rotating elastic filaments\" find a Hopf \
-         bifurcation at a critical ω_c ∝ A/(ζ_r L²) (their abstract); S. Lim & C. S. Peskin, SIAM J. Sci. \
-         Comput. 25, 2066 (2004) reproduce it by the IB method. Neither paper's text was within reach of our \
-         search; the value compared below is the theory threshold as restated by others (see under the table).\n",
-        a * (1.875f64 / len).powi(4) / zp,
-        b.whirl_end,
-        0.5e-3 * len,
-        zr.mid
-    );
-    let _ = writeln!(
-        md,
-        "| ω (rad/s) | ω ζ_r L²/A | r_end/L at t/4, t/2, 3t/4, t | azimuth turned over the last quarter (rad) | largest length change | regime |\n|---|---|---|---|---|---|"
-    );
-    let mut runs = Vec::new();
-    for &w in &b.whirl_rates {
-        let r = match whirl(b, w, b.whirl_end, backend) {
-            Ok(r) => r,
-            Err(e) => {
-                let _ = writeln!(md, "| {w} | {:.1} | stopped: {e:#} | | | |", w * zr_l2_a);
-                continue;
-            }
-        };
-        let _ = writeln!(
-            md,
-            "| {w} | {:.1} | {} | {:+.2} | {:.1e} | {} |",
-            w * zr_l2_a,
-            r.quarters(),
-            r.precession,
-            r.stretch,
-            regime(r.whirls())
-        );
-        runs.push(r);
-    }
-    let first_whirl = runs.iter().position(Whirl::whirls);
-    let text = match first_whirl {
-        Some(0) => format!(
-            "whirling at every rate swept (lowest ω = {}: ω ζ_r L²/A = {:.1}); the transition is below",
-            runs[0].rate,
-            runs[0].rate * zr_l2_a
-        ),
-        Some(i) => format!(
-            "twirling→whirling between ω = {} and {} rad/s: ω_c ζ_r L²/A in [{:.1}, {:.1}]",
-            runs[i - 1].rate,
-            runs[i].rate,
-            runs[i - 1].rate * zr_l2_a,
-            runs[i].rate * zr_l2_a
-        ),
-        None => "no rate swept whirled within the run".to_string(),
-    };
-    let monotone = first_whirl.is_some_and(|i| runs[i..].iter().all(Whirl::whirls));
-    let text = if first_whirl.is_some() && !monotone {
-        format!("{text} (but not every faster rate whirled: see the rows)")
-    } else {
-        text
-    };
-    let _ = writeln!(md, "\nMeasured: {text}.");
-    if let Some(i) = first_whirl.filter(|&i| i > 0) {
-        let (lo, hi) = (runs[i - 1].rate * zr_l2_a, runs[i].rate * zr_l2_a);
-        let _ = writeln!(
-            md,
-            "\nLiterature: ω_c ζ_r L²/A = {WHIRL_CRITICAL} for a rod clamped and turned at one end (rotation \
-             imposed) and free at the other, the theory value (Wolgemuth, Powers & Goldstein 2000) as restated by \
-             O. Maxian, B. Sprinkle, C. S. Peskin & A. Donev for Section 5.3 of \"The hydrodynamics of a twisting, \
-             bending, inextensible fiber in Stokes flow\" (arXiv:2201.04187; their public code, \
-             stochasticHydroTools/SlenderBody, Matlab/MainPrograms/WhirlingFibInstability.m: `wcrit = \
-             8.9*Eb/(xir*L^2)`, with their RPY rotational drag ξ_r = 32πμa²/9 where ours is measured). Ours is \
-             {:.2}–{:.2} times that. Not settled here: which drag per length the 8.9 assumes (slender-body \
-             4πμa² or a regularised one), and how much the periodic box and a finite stretch and shear \
-             modulus move the threshold.",
-            lo / WHIRL_CRITICAL,
-            hi / WHIRL_CRITICAL
-        );
-    }
-    verdicts.push((None, format!("whirl: {text}")));
-    if !b.whirl_down.is_empty() {
-        let _ = writeln!(
-            md,
-            "\nHysteresis: the rod whirls at the first rate for {0:.0} s, then the motor slows to the second \
-             (its angle continuous) for another {0:.0} s; r_end/L is sampled over the second leg. The rod is on \
-             the whirling branch at a rate where the run from rest twirls if the leg still whirls there.\n\n\
-             | ω from → to (rad/s) | ω ζ_r L²/A at the end | r_end/L at t/4, t/2, 3t/4, t of the second leg | from rest at that ω | after slowing | hysteresis |\n|---|---|---|---|---|---|",
-            b.whirl_end
-        );
-        for &(from, to) in &b.whirl_down {
-            let rest = runs.iter().find(|r| r.rate == to).map(Whirl::whirls);
-            let r = match whirl_down(b, from, to, b.whirl_end, backend) {
-                Ok(r) => r,
-                Err(e) => {
-                    let _ = writeln!(
-                        md,
-                        "| {from} → {to} | {:.1} | stopped: {e:#} | | | |",
-                        to * zr_l2_a
-                    );
-                    continue;
-                }
-            };
-            let hysteresis = match rest {
-                Some(false) if r.whirls() => "yes: both branches at this ω",
-                Some(_) => "no",
-                None => "(no run from rest at this ω)",
-            };
-            let _ = writeln!(
-                md,
-                "| {from} → {to} | {:.1} | {} | {} | {} | {hysteresis} |",
-                to * zr_l2_a,
-                r.quarters(),
-                rest.map_or("-", regime),
-                regime(r.whirls())
-            );
-            verdicts.push((
-                None,
-                format!(
-                    "whirl hysteresis {from} → {to} rad/s: {} after slowing, {} from rest",
-                    regime(r.whirls()),
-                    rest.map_or("no run", regime)
-                ),
-            ));
-        }
-    }
+    // Row 3: whirling, by growth rates.
+    crate::whirling::row(b, work, backend, &mut md, &mut verdicts)?;
     Ok(Section {
         markdown: md,
         verdicts,

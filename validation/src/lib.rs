@@ -8,7 +8,9 @@
 //!   convergence) and `--section` regeneration;
 //! - `crossings`, `table4`, `placement`: why Figures 6/9 and Table 4
 //!   differ from the paper;
-//! - `open_rods`, `driven`: drags, twist relaxation, settling, whirling;
+//! - `open_rods`, `driven`: drags, twist relaxation, settling;
+//!   `whirling`: the twirling→whirling transition from growth rates;
+//!   `flexible_u`: the weakly flexible U predicted from the model itself;
 //!   `twist_modes`: the twist relaxation resolved into the rod's own modes;
 //!   `line_drag`: the δ line's own radius for each motion;
 //! - `contact`: steric contact on the cases that cross without it;
@@ -22,6 +24,7 @@ pub mod contact;
 pub mod crossings;
 pub mod dna_ring;
 pub mod driven;
+pub mod flexible_u;
 pub mod line_drag;
 pub mod microscale;
 pub mod numeric;
@@ -32,3 +35,4 @@ pub mod ring_mc;
 pub mod table4;
 pub mod twist_modes;
 pub mod validate;
+pub mod whirling;

@@ -255,6 +255,32 @@ pub fn cylinder_drag(length: f64, radius: f64, viscosity: f64) -> (f64, f64) {
     )
 }
 
+/// Drag per length (⊥, ∥) of a prolate spheroid of length L (semi-major
+/// axis L/2) and equatorial radius b in unbounded fluid: A. T. Chwang &
+/// T. Y. Wu, J. Fluid Mech. 67, 787 (1975), F = 6πμ(L/2)U·C with
+/// C∥ = (8/3)e³/(−2e + (1+e²)L_e), C⊥ = (16/3)e³/(2e + (3e²−1)L_e),
+/// e² = 1 − (2b/L)², L_e = ln((1+e)/(1−e)). Inscribed in the cylinder of
+/// the same L and radius it drags less: a bracket from below.
+pub fn spheroid_drag(length: f64, radius: f64, viscosity: f64) -> (f64, f64) {
+    let e = (1.0 - (2.0 * radius / length).powi(2)).sqrt();
+    let le = ((1.0 + e) / (1.0 - e)).ln();
+    let par = 8.0 / 3.0 * e.powi(3) / (-2.0 * e + (1.0 + e * e) * le);
+    let perp = 16.0 / 3.0 * e.powi(3) / (2.0 * e + (3.0 * e * e - 1.0) * le);
+    (3.0 * PI * viscosity * perp, 3.0 * PI * viscosity * par)
+}
+
+/// The leading periodic-image correction of a body's settling speed in a
+/// cubic box of edge B with zero mean flow: U∞ = U_B + ξ F/(6πμB),
+/// ξ = 2.837297, F the body's total force (H. Hasimoto, J. Fluid Mech. 5,
+/// 317 (1959); the constant as the public UAMMD test scripts use it,
+/// D_PBC = D₀(1 − 2.837297 a/B)). Exact at leading order for any body
+/// small against B: the images see a Stokeslet of strength F.
+pub const HASIMOTO_XI: f64 = 2.837297;
+
+pub fn unbounded_speed(speed: f64, force: f64, viscosity: f64, box_length: f64) -> f64 {
+    speed + HASIMOTO_XI * force / (6.0 * PI * viscosity * box_length)
+}
+
 /// A time series of a scalar and its exponential decay rate fitted over
 /// the later part.
 #[derive(Clone, Debug, PartialEq)]
@@ -857,7 +883,7 @@ fn twist_row(
     Ok(())
 }
 
-/// ζ∞ of a fit ζ(B) = ζ∞ + α/B + β/B³ through the last three boxes of
+/// ζ∞ of a fit 1/ζ(B) = 1/ζ∞ + α/B + β/B³ through the last three boxes of
 /// `rows` (box, …), NaN with fewer: a second estimate of the unbounded
 /// drag beside the two-box 1/B extrapolation, to show its uncertainty.
 fn three_box(
@@ -872,8 +898,8 @@ fn three_box(
         .iter()
         .map(|r| vec![1.0, 1.0 / r.0, r.0.powi(-3)])
         .collect();
-    let rhs: Vec<f64> = rows[n - 3..].iter().map(&z).collect();
-    crate::driven::solve_dense(a, rhs)[0]
+    let rhs: Vec<f64> = rows[n - 3..].iter().map(|r| 1.0 / z(r)).collect();
+    1.0 / crate::driven::solve_dense(a, rhs)[0]
 }
 
 /// Row 3: the δ line's own radius for each motion (an infinite line
@@ -955,8 +981,9 @@ fn translation_row(
          ζ⊥ = 4πμ/(ln p + γ⊥) at a = a⊥ = {a_perp:.4} cm (p = L/2a = {p_perp:.2}, γ⊥ = {gp:.3}) and \
          ζ∥ = 2πμ/(ln p + γ∥) at a = a∥ = {a_par:.4} cm (p = {p_par:.2}, γ∥ = {gl:.3}), γ from their Table I \
          (γ⊥ → 0.84, γ∥ → −0.20 as p → ∞), the radii from the {}³ line: ζ⊥ = {perp_sbt:.4}, ζ∥ = {par_sbt:.4} \
-         dyne·s/cm². The periodic images raise the drag by a term ∝ 1/B at leading order (H. Hasimoto, J. \
-         Fluid Mech. 5, 317 (1959)); ∞: extrapolated so from the two largest boxes.\n",
+         dyne·s/cm². The periodic images lower the mobility 1/ζ by a term ∝ 1/B at leading order (H. Hasimoto, \
+         J. Fluid Mech. 5, 317 (1959)); ∞: 1/ζ extrapolated so from the two largest boxes (extrapolating ζ \
+         itself, as this row once did, is off at second order: 2% across at B = 4L).\n",
         line.cells
     );
     let _ = writeln!(
@@ -1002,7 +1029,9 @@ fn translation_row(
     }
     let mut verdict = None;
     if let [.., (b1, p1, q1, u1, v1), (b2, p2, q2, u2, v2)] = rows[..] {
-        let ex = |z1: f64, z2: f64| (b2 * z2 - b1 * z1) / (b2 - b1);
+        // The images shift the mobility 1/ζ by ∝ 1/B at leading order
+        // (Hasimoto 1959), not the drag: extrapolate 1/ζ.
+        let ex = |z1: f64, z2: f64| (b2 - b1) / (b2 / z2 - b1 / z1);
         let (p, q) = (ex(p1, p2), ex(q1, q2));
         let _ = writeln!(
             md,
@@ -1034,7 +1063,7 @@ fn translation_row(
              Their cylinder carries the rod's force at the length L* = {lp:.3} cm across and {lq:.3} cm along \
              (L* − lΔs = {:.1}c and {:.1}c): not one length, so the δ rod's blob-like ends are not the \
              cylinder's flat ends, and what is left is an end effect of the regularisation rather than a radius (a length sweep at fixed box/L would show it falling with L; not run here). \
-             The ∝ 1/B extrapolation is itself uncertain: a fit ζ∞ + α/B + β/B³ through all {} boxes gives \
+             The ∝ 1/B extrapolation is itself uncertain: a fit 1/ζ = 1/ζ∞ + α/B + β/B³ through all {} boxes gives \
              {:.3} across and {:.3} along (over Tirado's).",
             ends.iter().copied().fold(f64::INFINITY, f64::min),
             ends.iter().copied().fold(f64::NEG_INFINITY, f64::max),

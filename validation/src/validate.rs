@@ -888,7 +888,7 @@ fn section(name: &str, budget: &Budget, work: &Path, backend: &Backend) -> Resul
     match name {
         "crossings" => crossings::run(&budget.crossings, work, backend),
         "table4" => table4::run(&budget.table4, work, backend),
-        "driven-rods" => driven::run(&budget.driven, backend),
+        "driven-rods" => driven::run(&budget.driven, work, backend),
         "contact" => crate::contact::run(&budget.contact, work, backend),
         "microscale" => crate::microscale::run(&budget.microscale, work, backend),
         "dna-ring" => crate::dna_ring::run(&budget.dna_ring, work, backend),

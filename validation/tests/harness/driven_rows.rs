@@ -6,7 +6,7 @@
 use glam::DVec3;
 use ibrod::fluid::Backend;
 use ibrod_validation::budget::Driven as Budget;
-use ibrod_validation::driven;
+use ibrod_validation::{driven, flexible_u, whirling};
 
 /// End time of the 16³ settling runs, s (2500 steps; the box's slowest
 /// mode relaxes in ρB²/(4π²μ) = 1.6 s).
@@ -20,6 +20,14 @@ const T_FLEX: f64 = 20.0;
 /// Least deflection ratio soft (A = 0.4, B = 16) / stiff (A = 6.4, B = 1)
 /// at t = T_FLEX; measured 2.562 (deflections/L 0.02243 and 0.00876).
 const FLEX_MIN: f64 = 2.0;
+/// |run/model − 1| allowed for the B = 1/4 run at 16³: measured +8.9%
+/// (Δs = c/4 here, so more load patterns the grid cannot see ride on the
+/// rigid loads; at 32³, Δs = c/2, the runs meet the model within 3%).
+const FLEX_MODEL: f64 = 0.12;
+/// |U∞(2L box)/U∞(4L box) − 1| after Hasimoto's correction, L = 2 cm:
+/// measured 5.3% broadside and 6.6% end-on, against 45% and 24% raw (the
+/// next term, ∝ (L/B)², is a quarter of that at 4L).
+const HASIMOTO_2L: f64 = 0.08;
 
 fn budget16() -> Budget {
     Budget {
@@ -83,6 +91,34 @@ fn rigid_mobility_ratio_at_16() {
     assert!((r - RATIO_RIGID).abs() < 0.01, "ζ⊥/ζ∥ = {r}");
 }
 
+/// Hasimoto's correction takes the settling speed in a box of 2L and of
+/// 4L to the same unbounded speed (the sedimentation row uses it at 4L).
+#[test]
+fn hasimoto_correction_agrees_across_boxes() {
+    use ibrod_validation::open_rods::unbounded_speed;
+    let (h, ds, points, f) = (0.25, 0.125, 17, 0.1);
+    let weight = f * (points - 1) as f64 * ds;
+    let loaded = points as f64 * ds;
+    let mut speeds = Vec::new();
+    for cells in [16, 32] {
+        for e in [DVec3::Z, DVec3::X] {
+            let (z, _) = driven::rigid_drag(cells, h, points, ds, e, 1.0).unwrap();
+            let raw = weight / (z * loaded);
+            speeds.push((raw, unbounded_speed(raw, weight, 1.0, cells as f64 * h)));
+        }
+    }
+    eprintln!("hasimoto: {speeds:?}");
+    for k in 0..2 {
+        let (small, large) = (speeds[k], speeds[k + 2]);
+        // The raw speeds differ by tens of percent; corrected, by little.
+        assert!(large.0 / small.0 > 1.1, "{small:?} {large:?}");
+        assert!(
+            (large.1 / small.1 - 1.0).abs() < HASIMOTO_2L,
+            "{small:?} {large:?}"
+        );
+    }
+}
+
 #[test]
 fn flexible_u_deepens_with_b() {
     let b = budget16();
@@ -93,28 +129,134 @@ fn flexible_u_deepens_with_b() {
     let r = soft.deflection / stiff.deflection;
     eprintln!("flex16: {soft:?} {stiff:?} {r}");
     assert!(r > FLEX_MIN, "deflection ratio soft/stiff = {r}");
+    // A stiffer run (B = 1/4, steady by t = T_FLEX) against the model's
+    // weakly flexible U on the same grid, the rod's axis on grid nodes as
+    // the run starts.
+    let stiffest = driven::flexible(&b, 25.6, T_FLEX, &Backend::cpu()).unwrap();
+    let sc = driven::scene("sediment-flexible", &b).unwrap();
+    let mut rod = sc.build_rod(0).rod;
+    rod.material.a1 = 25.6;
+    rod.material.a2 = 25.6;
+    let rigid =
+        driven::rigid_loads(16, 0.5, rod.points(), rod.ds, DVec3::NEG_Z, 1.0, [0.0, 0.0]).unwrap();
+    let (coef, u) = flexible_u::u_coefficient(&rod, 0.1, &rigid).unwrap();
+    let run = stiffest.deflection / stiffest.b_number;
+    eprintln!("flex16 model: {coef:.4e} (U {u:.5}) run {stiffest:?} {run:.4e}");
+    assert!(
+        (run / coef - 1.0).abs() < FLEX_MODEL,
+        "run {run} model {coef}"
+    );
+    assert!(
+        (stiffest.speed / u - 1.0).abs() < 0.02,
+        "{} {u}",
+        stiffest.speed
+    );
 }
 
-/// Whirl runs at 16³ (c = h = 0.5 cm: ζ_r ≈ 10.5 dyne·s, so ω ζ_r L²/A =
-/// 16.8 ω with the study's A = 10), to t = T_WHIRL.
-const T_WHIRL: f64 = 20.0;
-
+/// The Jacobian of the straight rod's loads: symmetric, with the rigid
+/// translation and turn in the plane as its null space.
 #[test]
-fn slow_motor_twirls() {
-    let w = driven::whirl(&budget16(), 0.25, T_WHIRL, &Backend::cpu()).unwrap();
-    eprintln!("whirl16 slow: {w:?}");
-    // Measured: largest late r_end/L = 4.4e-4 (ω ζ_r L²/A ≈ 4).
-    assert!(!w.whirls() && w.late_max() < 0.01, "{w:?}");
+fn the_u_models_jacobian_has_the_rigid_modes_as_null_space() {
+    let sc = driven::scene("sediment-flexible", &budget16()).unwrap();
+    let rod = sc.build_rod(0).rod;
+    let j = flexible_u::plane_jacobian(&rod);
+    let l = rod.points();
+    let x0 = rod.x[0].x;
+    // Translation along z: every height +1, no turn. Turn about y by θ: the
+    // heights −θ(x − x₀), every triad turned by θ.
+    let shift: Vec<f64> = (0..2 * l).map(|i| f64::from(u8::from(i < l))).collect();
+    let turn: Vec<f64> = (0..2 * l)
+        .map(|i| if i < l { -(rod.x[i].x - x0) } else { 1.0 })
+        .collect();
+    let scale = j.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for v in [shift, turn] {
+        let r = j
+            .iter()
+            .map(|row| row.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>().abs())
+            .fold(0.0, f64::max);
+        assert!(r < 1e-6 * scale, "|J v| = {r:e} against {scale:e}");
+    }
 }
 
+/// Growth runs at 16³ (c = h = 0.5 cm: ζ_r ≈ 10.5 dyne·s, so ω ζ_r L²/A =
+/// 16.8 ω with the study's A = 10), to T_GROWTH s, with Δt = 4 ms (the
+/// explicit bounds at c = 0.5 cm allow it).
+const T_GROWTH: f64 = 40.0;
+
+fn growth16(rate: f64) -> whirling::Growth {
+    let mut base = driven::whirl_scene(&Budget::full(), rate).unwrap();
+    base.time.dt = 0.004;
+    let sc = whirling::growth_scene(&base, 16, whirling::GROWTH_SEED, rate).unwrap();
+    whirling::growth_run(&sc, T_GROWTH, whirling::EVERY, &Backend::cpu()).unwrap()
+}
+
+/// The method of the whirling row: σ < 0 below the 16³ crossing (between
+/// 0.2 and 0.4 rad/s in the study: σ = −0.013 and +0.014 s⁻¹) and σ > 0
+/// above it, with the runs linear throughout.
 #[test]
-fn fast_motor_whirls() {
-    let w = driven::whirl(&budget16(), 2.0, T_WHIRL, &Backend::cpu()).unwrap();
-    eprintln!("whirl16 fast: {w:?}");
-    // Measured: r_end/L = 0.0129, 0.0820, 0.1060 at t = 15, 17.5, 20 s
-    // (ω ζ_r L²/A ≈ 34); largest length change 1.04%.
-    assert!(w.whirls(), "{w:?}");
-    assert!(w.stretch < 0.02, "{w:?}");
+fn growth_rate_changes_sign_across_the_16_cubed_threshold() {
+    let slow = growth16(0.15);
+    let fast = growth16(0.5);
+    let (ms, mf) = (
+        slow.free_mode(whirling::FIT_FROM)
+            .expect("a fit below onset"),
+        fast.free_mode(whirling::FIT_FROM)
+            .expect("a fit above onset"),
+    );
+    eprintln!("growth16: {ms:?} {mf:?}");
+    assert!(
+        ms.sigma < -0.005 && ms.halves.0 < 0.0 && ms.halves.1 < 0.0,
+        "{ms:?}"
+    );
+    assert!(
+        mf.sigma > 0.005 && mf.halves.0 > 0.0 && mf.halves.1 > 0.0,
+        "{mf:?}"
+    );
+    // Precessing in the motor's sense, slowly against ω.
+    assert!(mf.nu > 0.0 && mf.nu < 0.25, "{mf:?}");
+    assert!(slow.max_r(0.0) < whirling::LINEAR && fast.linear_until() > 30.0);
+    let (wc, err) = whirling::crossing(&[(0.15, ms), (0.5, mf)]).unwrap();
+    assert!(wc > 0.15 && wc < 0.5 && err >= 0.0, "{wc} ± {err}");
+}
+
+/// The fit recovers σ and ν of a synthetic signal built like a run's: a
+/// forced response at ω, the slow bending mode, its faster polarisation,
+/// a fast mode and a neutral component at 4ω/3.
+#[test]
+fn the_free_mode_fit_recovers_a_synthetic_signal() {
+    let (w, every) = (1.5, whirling::EVERY);
+    let terms: [(f64, f64, f64); 4] = [
+        (0.0044, 0.0735, 1e-9),
+        (-0.09, -0.2, 2e-9),
+        (-0.45, 0.1, 5e-9),
+        (0.0, 4.0 * w / 3.0, 1e-10),
+    ];
+    let tip: Vec<(f64, f64)> = (0..=600)
+        .map(|k| {
+            let t = k as f64 * every;
+            let (mut a, mut b) = (2e-7 * (w * t).cos(), 2e-7 * (w * t).sin());
+            for (s, nu, c) in terms {
+                a += c * (s * t).exp() * (nu * t).cos();
+                b += c * (s * t).exp() * (nu * t).sin();
+            }
+            (a, b)
+        })
+        .collect();
+    let g = whirling::Growth {
+        cells: 0,
+        rate: w,
+        every,
+        tip,
+        stretch: 0.0,
+        moment: vec![],
+        base_torque: 0.0,
+        wall: 0.0,
+    };
+    let m = g.free_mode(whirling::FIT_FROM).unwrap();
+    // Measured: σ off by 1e-6, ν by 1e-5 (the runs' own spreads are 1e-4).
+    assert!((m.sigma - 0.0044).abs() < 1e-5, "{m:?}");
+    assert!((m.nu - 0.0735).abs() < 5e-5, "{m:?}");
+    assert!(m.spread() < 1e-5, "{m:?}");
 }
 
 use crate::{common, validation};
@@ -143,6 +285,8 @@ fn validate_section_driven_rods_rewrites_only_its_markers() {
             "--report",
         ])
         .arg(&report)
+        .arg("--work")
+        .arg(tmp.path().join("work"))
         .env("XDG_RUNTIME_DIR", "/tmp")
         .output()
         .unwrap();
