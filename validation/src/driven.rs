@@ -169,14 +169,8 @@ pub fn rigid_loads(
     offset: [f64; 2],
 ) -> Result<RigidLoads> {
     let setup = DragSetup {
-        cells,
-        h,
-        c: h,
-        ds,
-        points,
         offset,
-        viscosity,
-        kernel: Default::default(),
+        ..DragSetup::on_nodes(cells, h, ds, points, viscosity)
     };
     let a = DVec3::X.cross(e);
     let couples = a.length() > 0.5;
@@ -404,16 +398,7 @@ pub fn run(b: &Driven, work: &Path, backend: &Backend) -> Result<Section> {
     // the drags are per loaded length l·Δs: the rigid speed of the run is
     // f_eff/ζ with f_eff = f·(l−1)/l.
     let f_eff = weight * (points - 1) as f64 / points as f64;
-    let setup = DragSetup {
-        cells,
-        h,
-        c: h,
-        ds,
-        points,
-        offset: [0.0, 0.0],
-        viscosity: mu,
-        kernel: Default::default(),
-    };
+    let setup = DragSetup::on_nodes(cells, h, ds, points, mu);
     let zr = open_rods::rotational_drag(&setup)?;
     let rh = hydrodynamic_radius(zr.mid, mu);
     let loaded = points as f64 * ds;

@@ -9,7 +9,7 @@ use ibrod_validation::validate::{self, Paths};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Run the paper's checks with this code and write VALIDATION.md (about 4.5 hours on 2 cores).
+/// Run the paper's checks with this code and write VALIDATION.md (about 6.5 hours on 2 cores).
 #[derive(Parser)]
 #[command(name = "ibrod-validation", version)]
 struct Args {

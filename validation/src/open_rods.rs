@@ -43,6 +43,20 @@ pub struct DragSetup {
 }
 
 impl DragSetup {
+    /// The paper's δ (width c = h) on a rod whose axis lies on grid nodes.
+    pub fn on_nodes(cells: usize, h: f64, ds: f64, points: usize, viscosity: f64) -> DragSetup {
+        DragSetup {
+            cells,
+            h,
+            c: h,
+            ds,
+            points,
+            offset: [0.0, 0.0],
+            viscosity,
+            kernel: Default::default(),
+        }
+    }
+
     pub fn box_length(&self) -> f64 {
         self.cells as f64 * self.h
     }

@@ -601,19 +601,7 @@ pub fn row(
     let main_cells = b.cells.unwrap_or(base.domain.cells);
     let mut grids = vec![main_cells];
     grids.extend(b.coarse_cells.filter(|_| b.cells.is_none()));
-    let setup = |cells: usize| {
-        let h = box_len / cells as f64;
-        DragSetup {
-            cells,
-            h,
-            c: h,
-            ds,
-            points,
-            offset: [0.0, 0.0],
-            viscosity: mu,
-            kernel: Default::default(),
-        }
-    };
+    let setup = |cells: usize| DragSetup::on_nodes(cells, box_len / cells as f64, ds, points, mu);
     let _ = writeln!(
         md,
         "\n### Whirling: a rod turned by a motor at its base, by growth rates\n"
