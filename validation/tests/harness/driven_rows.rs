@@ -20,10 +20,10 @@ const T_FLEX: f64 = 20.0;
 /// Least deflection ratio soft (A = 0.4, B = 16) / stiff (A = 6.4, B = 1)
 /// at t = T_FLEX; measured 2.562 (deflections/L 0.02243 and 0.00876).
 const FLEX_MIN: f64 = 2.0;
-/// |run/model − 1| allowed for the B = 1/4 run at 16³: measured +8.9%
+/// |run/model − 1| allowed for the B = 1/4 run at 16³: measured −5.3%
 /// (Δs = c/4 here, so more load patterns the grid cannot see ride on the
-/// rigid loads; at 32³, Δs = c/2, the runs meet the model within 3%).
-const FLEX_MODEL: f64 = 0.12;
+/// rigid loads; at 32³, Δs = c/2, the runs meet the model within 1%).
+const FLEX_MODEL: f64 = 0.08;
 /// |U∞(2L box)/U∞(4L box) − 1| after Hasimoto's correction, L = 2 cm:
 /// measured 5.3% broadside and 6.6% end-on, against 45% and 24% raw (the
 /// next term, ∝ (L/B)², is a quarter of that at 4L).
