@@ -16,7 +16,7 @@
 use crate::budget::Microscale;
 use crate::driven;
 use crate::open_rods::tirado_gammas;
-use crate::report::{Section, Verdict, builtin, cached};
+use crate::report::{Section, Verdict, builtin, cached_one};
 use anyhow::{Context, Result, bail};
 use glam::{DMat3, DQuat, DVec3};
 use ibrod::fluid::delta::KernelShape;
@@ -2136,24 +2136,6 @@ pub const HELIX: HelixShape = HelixShape {
     turns: 1.0,
     points: 49,
 };
-
-/// A cached row: recomputed unless the file holds one made with `key`.
-fn cached_one<T: Serialize + for<'de> Deserialize<'de> + Clone>(
-    dir: &Path,
-    name: &str,
-    key: &str,
-    compute: impl FnOnce() -> Result<T>,
-) -> Result<T> {
-    let rows = cached(
-        &dir.join(format!("{name}.json")),
-        |r: &[(String, T)]| r.len() == 1 && r[0].0 == key,
-        || {
-            log::info!("validate: microscale {name}");
-            Ok(vec![(key.to_string(), compute()?)])
-        },
-    )?;
-    Ok(rows[0].1.clone())
-}
 
 fn sig(v: f64) -> String {
     if !v.is_finite() {

@@ -133,6 +133,25 @@ pub fn cached<T: Serialize + for<'de> Deserialize<'de>>(
     Ok(rows)
 }
 
+/// One cached row in `dir/name.json`: recomputed unless the file holds one
+/// made with `key`.
+pub fn cached_one<T: Serialize + for<'de> Deserialize<'de> + Clone>(
+    dir: &Path,
+    name: &str,
+    key: &str,
+    compute: impl FnOnce() -> Result<T>,
+) -> Result<T> {
+    let rows = cached(
+        &dir.join(format!("{name}.json")),
+        |r: &[(String, T)]| r.len() == 1 && r[0].0 == key,
+        || {
+            log::info!("validate: {name}");
+            Ok(vec![(key.to_string(), compute()?)])
+        },
+    )?;
+    Ok(rows[0].1.clone())
+}
+
 /// A built-in scene as a section runs it: to `end` when given, and on a
 /// `cells`³ grid when given (the smoke budget), where each rod's δ width
 /// falls back to the new h so the kernel still fits the grid.

@@ -17,7 +17,7 @@
 //! mode, which the twist splits), and σ is the larger Re λ.
 
 use crate::open_rods::advance;
-use crate::report::cached;
+use crate::report::cached_one;
 use anyhow::{Result, bail};
 use glam::DVec3;
 use ibrod::fluid::{Advection, Backend};
@@ -505,6 +505,8 @@ pub const GROWTH_SEED: f64 = 1e-7;
 pub const LEG_SEED: f64 = 1e-3;
 /// Sampling interval of the free end, s (the motor turns ≤ 0.3 rad in it).
 pub const EVERY: f64 = 0.1;
+/// The cached runs' version: a change to how they are made moves it.
+const CACHE_KEY: &str = "v1";
 
 /// A growth run at `cells`³, read back from `work` when it was run before.
 pub fn cached_growth(
@@ -516,24 +518,17 @@ pub fn cached_growth(
     backend: &Backend,
 ) -> Result<Growth> {
     let a = base.rod[0].bend_modulus;
-    let file = work.join(format!(
-        "whirl/growth-v1-{cells}-w{rate}-t{end}-a{a}-{:?}.json",
+    let name = format!(
+        "whirl/growth-{cells}-w{rate}-t{end}-a{a}-{:?}",
         backend.kind
-    ));
+    );
     let sc = growth_scene(base, cells, GROWTH_SEED, rate)?;
-    let rows = cached(
-        &file,
-        |r: &[Growth]| r.len() == 1 && r[0].rate == rate && r[0].cells == cells,
-        || {
-            log::info!("  whirl: growth run at {cells}³, ω = {rate} rad/s to {end} s");
-            Ok(vec![growth_run(&sc, end, EVERY, backend)?])
-        },
-    )?;
-    Ok(rows[0].clone())
+    cached_one(work, &name, CACHE_KEY, || {
+        growth_run(&sc, end, EVERY, backend)
+    })
 }
 
 /// A hysteresis leg, read back from `work` when it was run before.
-#[allow(clippy::too_many_arguments)]
 pub fn cached_leg(
     work: &Path,
     base: &Scene,
@@ -544,20 +539,14 @@ pub fn cached_leg(
     backend: &Backend,
 ) -> Result<Leg> {
     let a = base.rod[0].bend_modulus;
-    let file = work.join(format!(
-        "whirl/leg-v1-{cells}-w{from}-{to}-t{first}-{leg}-a{a}-{:?}.json",
+    let name = format!(
+        "whirl/leg-{cells}-w{from}-{to}-t{first}-{leg}-a{a}-{:?}",
         backend.kind
-    ));
+    );
     let sc = growth_scene(base, cells, LEG_SEED, from)?;
-    let rows = cached(
-        &file,
-        |r: &[Leg]| r.len() == 1 && r[0].from == from && r[0].to == to,
-        || {
-            log::info!("  whirl: hysteresis {from} → {to} rad/s at {cells}³");
-            Ok(vec![leg_run(&sc, to, first, leg, EVERY, backend)?])
-        },
-    )?;
-    Ok(rows[0].clone())
+    cached_one(work, &name, CACHE_KEY, || {
+        leg_run(&sc, to, first, leg, EVERY, backend)
+    })
 }
 
 /// ω_c ζ_r L²/A of the twirling-to-whirling transition of a clamped-free
@@ -739,7 +728,7 @@ pub fn row(
             zr * w * ds / 2.0,
             tip / (zr * w)
         );
-        if let Some(&(_, zr, _, wc, _)) = found.first() {
+        if let Some(&(_, _, _, wc, _)) = found.first() {
             let zt = g.base_torque / (w * len);
             let _ = writeln!(
                 md,
@@ -749,7 +738,6 @@ pub fn row(
                 wc * zt * len * len / a,
                 wc * zt * len * len / a / WHIRL_CRITICAL
             );
-            let _ = zr;
         }
     }
     if let [.., coarse] = &found[..]
