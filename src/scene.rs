@@ -18,11 +18,13 @@ use std::path::Path;
 
 mod checks;
 mod contact;
+pub mod keys;
 mod parse;
 mod rod;
 mod text;
 mod thermal;
 mod walk;
+mod write;
 
 pub use contact::ContactSpec;
 pub use rod::ROD_HEADER;

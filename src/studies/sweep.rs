@@ -11,7 +11,7 @@ use crate::render::{Frame, Renderer, RodView, draw_text, text_size};
 use crate::rod::cells::{Period, distance_squared};
 use crate::rod::topology;
 use crate::run::{Control, Ending, Progress, RunInfo, RunStatus};
-use crate::scene::Scene;
+use crate::scene::{Scene, keys};
 use crate::session::Session;
 use anyhow::{Context, Result, bail, ensure};
 use glam::{DMat3, DVec3};
@@ -70,111 +70,16 @@ impl Param {
 
 /// Set the number at `path` (dot-separated keys and list indices, as in
 /// the scene file: `fluid.viscosity`, `rod.1.bend_modulus`,
-/// `rod.0.clamp.0.spin`) to `v`. The scene goes through its own record
-/// (JSON), so every key of every table is reachable and a wrong path is
-/// named with the keys that exist there; a rod file's rows are kept.
+/// `rod.0.clamp.0.spin`) to `v`, through `scene::keys` (every key of
+/// every table, a wrong path named with the keys that exist there); a rod
+/// file's rows are kept.
 pub fn set_key(scene: &mut Scene, path: &str, v: f64) -> Result<()> {
-    refuse_derived(scene, path)?;
-    let mut json = serde_json::to_value(&*scene)?;
-    let mut at = &mut json;
-    let mut here = String::new();
-    let parts: Vec<&str> = path.split('.').collect();
-    for (i, part) in parts.iter().enumerate() {
-        let last = i + 1 == parts.len();
-        let shown = if here.is_empty() {
-            "the scene".to_string()
-        } else {
-            format!("[{here}]")
-        };
-        at = match at {
-            serde_json::Value::Object(m) => {
-                if !m.contains_key(*part) {
-                    let keys: Vec<&String> = m.keys().collect();
-                    let keys: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
-                    bail!(
-                        "--set {path}: {shown} has no key '{part}'; its keys are {} \
-                         (a key the scene leaves at its default must be written in the scene file first)",
-                        keys.join(", ")
-                    );
-                }
-                m.get_mut(*part).expect("checked")
-            }
-            serde_json::Value::Array(a) => {
-                let len = a.len();
-                let idx: usize = part.parse().map_err(|_| {
-                    anyhow::anyhow!(
-                        "--set {path}: {shown} is a list; '{part}' must be an index 0..{len}"
-                    )
-                })?;
-                ensure!(
-                    idx < len,
-                    "--set {path}: {shown} has {len} entries, no index {idx}"
-                );
-                &mut a[idx]
-            }
-            other => bail!(
-                "--set {path}: {shown} is {other}, not a table; the path ends at '{}'",
-                parts[..i].join(".")
-            ),
-        };
-        here = parts[..=i].join(".");
-        if last {
-            ensure!(
-                at.is_number(),
-                "--set {path}: the value there is {at}, not a number; --set sweeps numeric keys"
-            );
-            let integer = at.is_i64() || at.is_u64();
-            *at = if integer && v.fract() == 0.0 && v.abs() < 9e15 {
-                serde_json::json!(v as i64)
-            } else {
-                serde_json::json!(v)
-            };
-        }
-    }
-    let mut next: Scene =
-        serde_json::from_value(json).map_err(|e| anyhow::anyhow!("--set {path}={v}: {e}"))?;
-    for (new, old) in next.rod.iter_mut().zip(&scene.rod) {
-        new.copy_rows_from(old);
-    }
-    *scene = next;
-    Ok(())
-}
-
-/// A key that is in a rod's record but no input of its shape (a file
-/// rod's `points`), named with the keys that can be set there.
-fn refuse_derived(scene: &Scene, path: &str) -> Result<()> {
-    let parts: Vec<&str> = path.split('.').collect();
-    let (["rod", idx, key] | ["rod", idx, key, ..]) = parts.as_slice() else {
-        return Ok(());
-    };
-    let Some(r) = idx.parse::<usize>().ok().and_then(|i| scene.rod.get(i)) else {
-        return Ok(());
-    };
-    let derived = r.derived_keys();
-    if !derived.contains(key) {
-        return Ok(());
-    }
-    let record = serde_json::to_value(r)?;
-    let settable: Vec<&str> = record
-        .as_object()
-        .map(|m| {
-            m.iter()
-                .filter(|(k, v)| !derived.contains(&k.as_str()) && (v.is_number() || v.is_array()))
-                .map(|(k, _)| k.as_str())
-                .collect()
-        })
-        .unwrap_or_default();
-    let path_key = r.file().map(|f| f.path.as_str()).unwrap_or("");
-    bail!(
-        "--set {path}: rod[{idx}] has shape = \"{}\", whose {} are read from its file \
-         (rod.{idx}.path = \"{}\"), not inputs, so they cannot be set (the case would record a rod other \
-         than the one run); the keys --set can vary on this rod are {}; to vary its points, write one rod \
-         file per point count",
-        r.kind().as_str(),
-        derived.join(" and "),
-        crate::scene::text_echo(path_key),
-        settable.join(", ")
-    )
+    let at = keys::get(scene, path).map_err(|e| anyhow::anyhow!("--set {e}"))?;
+    ensure!(
+        at.is_number(),
+        "--set {path}: the value there is {at}, not a number; --set sweeps numeric keys"
+    );
+    keys::set(scene, path, serde_json::json!(v)).map_err(|e| anyhow::anyhow!("--set {e}"))
 }
 
 /// The values one parameter takes, with the labels the user wrote.

@@ -78,11 +78,27 @@ impl FileSpec {
         }
         let closed = self.closed();
         let d = rows::read(&base.join(&self.path), closed)?;
+        Ok(self.keep(d))
+    }
+
+    /// Take rows given in memory (no file: `path` stays empty), checked as
+    /// a file's are; `shown` names them in messages. The number of points.
+    pub fn take_rows(
+        &mut self,
+        x: Vec<DVec3>,
+        triad: Option<Vec<glam::DMat3>>,
+        shown: &str,
+    ) -> Result<usize, String> {
+        let d = rows::from_memory(x, triad, self.closed(), shown)?;
+        Ok(self.keep(d))
+    }
+
+    fn keep(&mut self, d: RodData) -> usize {
         let l = d.x.len();
-        let segs = if closed { l } else { l - 1 };
+        let segs = if self.closed() { l } else { l - 1 };
         self.contour_length = Some((0..segs).map(|k| d.x[k].distance(d.x[(k + 1) % l])).sum());
         self.data = Some(Arc::new(d));
-        Ok(l)
+        l
     }
 }
 

@@ -87,6 +87,68 @@ pub(super) fn read(path: &Path, closed: bool) -> Result<RodData, String> {
             triad.push(frame(&v, row, &shown)?);
         }
     }
+    checked(
+        x,
+        (cols == 12).then_some(triad),
+        line,
+        closed,
+        &shown,
+        "line",
+    )
+}
+
+/// A rod's points (and triads) given in memory (the Python package's
+/// `Scene.add_rod`), checked as a rod file's rows are; `shown` names them
+/// in messages, and a row is its 0-based index.
+pub(super) fn from_memory(
+    x: Vec<DVec3>,
+    triad: Option<Vec<DMat3>>,
+    closed: bool,
+    shown: &str,
+) -> Result<RodData, String> {
+    if let Some(t) = &triad
+        && t.len() != x.len()
+    {
+        return Err(format!(
+            "{shown}: {} triads for {} points; give one triad per point, or none",
+            t.len(),
+            x.len()
+        ));
+    }
+    for (k, p) in x.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(format!(
+                "{shown} row {k}: every value must be finite, got {p}"
+            ));
+        }
+        if k > 0 && x[k - 1] == *p {
+            return Err(format!(
+                "{shown} row {k}: the same point as the row before; consecutive points must differ"
+            ));
+        }
+    }
+    if let Some(t) = &triad {
+        for (k, d) in t.iter().enumerate() {
+            let v: Vec<f64> = std::iter::repeat_n(0.0, 3)
+                .chain(d.to_cols_array())
+                .collect();
+            frame(&v, k as u64, shown).map_err(|e| e.replacen(" line ", " row ", 1))?;
+        }
+    }
+    let line = (0..x.len() as u64).collect();
+    checked(x, triad, line, closed, shown, "row")
+}
+
+/// The checks on a rod's rows as a whole; `word` is what a row is called
+/// in messages ("line" of a file, "row" of an array).
+fn checked(
+    x: Vec<DVec3>,
+    triad: Option<Vec<DMat3>>,
+    line: Vec<u64>,
+    closed: bool,
+    shown: &str,
+    word: &str,
+) -> Result<RodData, String> {
     let need = if closed { 8 } else { 2 };
     if x.len() < need {
         return Err(format!(
@@ -109,15 +171,11 @@ pub(super) fn read(path: &Path, closed: bool) -> Result<RodData, String> {
             x.len()
         ));
     }
-    path_turns(&x, &line, closed, &shown)?;
-    if cols == 12 {
-        d3_along_tangent(&x, &triad, &line, closed, &shown)?;
+    path_turns(&x, &line, closed, shown, word)?;
+    if let Some(t) = &triad {
+        d3_along_tangent(&x, t, &line, closed, shown, word)?;
     }
-    Ok(RodData {
-        x,
-        triad: (cols == 12).then_some(triad),
-        line,
-    })
+    Ok(RodData { x, triad, line })
 }
 
 /// Whether every point lies on the line through the first point and the
@@ -153,7 +211,13 @@ fn chord(x: &[DVec3], k: usize) -> DVec3 {
 }
 
 /// The centreline must not turn by [`MAX_PATH_TURN`] or more at a point.
-fn path_turns(x: &[DVec3], line: &[u64], closed: bool, shown: &str) -> Result<(), String> {
+fn path_turns(
+    x: &[DVec3],
+    line: &[u64],
+    closed: bool,
+    shown: &str,
+    word: &str,
+) -> Result<(), String> {
     let l = x.len();
     let inner = if closed { 0..l } else { 1..l - 1 };
     for k in inner {
@@ -163,8 +227,8 @@ fn path_turns(x: &[DVec3], line: &[u64], closed: bool, shown: &str) -> Result<()
         if turn >= MAX_PATH_TURN {
             let (a, b) = (line[(k + l - 1) % l], line[(k + 1) % l]);
             return Err(format!(
-                "{shown} line {}: the path turns by {:.1}° at this point (from the segment from line {a} \
-                 to the one to line {b}){}; a rod may turn less than {:.0}° from one segment to the next \
+                "{shown} {word} {}: the path turns by {:.1}° at this point (from the segment from {word} {a} \
+                 to the one to {word} {b}){}; a rod may turn less than {:.0}° from one segment to the next \
                  (more points along the bend, or remove the point where the path doubles back)",
                 line[k],
                 turn.to_degrees(),
@@ -188,6 +252,7 @@ fn d3_along_tangent(
     line: &[u64],
     closed: bool,
     shown: &str,
+    word: &str,
 ) -> Result<(), String> {
     let l = x.len();
     for k in 0..l {
@@ -201,7 +266,7 @@ fn d3_along_tangent(
         let cos = triad[k].z_axis.dot(t);
         if cos < MIN_D3_TANGENT_COS {
             return Err(format!(
-                "{shown} line {}: D³ is {:.1}° from the centreline's tangent at this point; D³ must follow \
+                "{shown} {word} {}: D³ is {:.1}° from the centreline's tangent at this point; D³ must follow \
                  the rod, within {:.0}° of the tangent (a snapshot's is within a few degrees); fix the d3 \
                  columns or leave the d columns out to get a twist-free frame along the points",
                 line[k],
