@@ -142,8 +142,13 @@ impl Session {
         fluid: Box<dyn FluidBackend>,
         rows: Schedule,
     ) -> Session {
-        let sim = Simulation::new(scene, fluid);
-        let steps = scene.steps();
+        Session::detached_from(Simulation::new(scene, fluid), kind, rows)
+    }
+
+    /// A run that writes nothing, of a simulation already built (one taken
+    /// from a checkpoint, or given its own loads).
+    pub fn detached_from(sim: Simulation, kind: BackendKind, rows: Schedule) -> Session {
+        let steps = sim.scene.steps();
         let info = RunInfo::new("", &sim.scene, kind, sim.backend.as_ref(), steps);
         let runner = Runner {
             writers: Vec::new(),

@@ -4,7 +4,7 @@
 
 use crate::device::GpuContext;
 use crate::render::{Frame, Renderer, RodView};
-use crate::run::{Run, Schedule, Writer};
+use crate::run::{Run, Schedule, Simulation, Writer};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -67,20 +67,27 @@ impl Writer for Frames {
 
     fn write(&mut self, run: &Run<'_>) -> Result<()> {
         let sim = run.sim;
-        // One tube radius for every rod, from the widest δ: the tubes stand
-        // for the rods' hydrodynamic thickness, which scales with c.
-        let c = sim.rods.iter().map(|r| r.delta_width).fold(0.0, f64::max);
-        let mut frame = Frame::new(sim.scene.domain.length, sim.time())
-            .with_tracers(&sim.tracers, &sim.trails)
-            .with_glyphs(self.glyphs)
-            .with_tube_radius(tube_radius(c));
-        for r in &sim.rods {
-            frame = frame.with_rod(RodView::from(&r.rod));
-        }
+        let frame = frame_of(sim, self.glyphs);
         let path = self.dir.join(crate::output::step_name(sim.step, "png"));
         std::fs::create_dir_all(&self.dir)?;
         self.renderer
             .render_png(&frame, &path)
             .with_context(|| format!("cannot write frame {}", path.display()))
     }
+}
+
+/// What a run's frame shows of `sim` now: every rod, the tracers with
+/// their trails, the time (the Python package draws the same).
+pub fn frame_of(sim: &Simulation, glyphs: bool) -> Frame<'_> {
+    // One tube radius for every rod, from the widest δ: the tubes stand
+    // for the rods' hydrodynamic thickness, which scales with c.
+    let c = sim.rods.iter().map(|r| r.delta_width).fold(0.0, f64::max);
+    let mut frame = Frame::new(sim.scene.domain.length, sim.time())
+        .with_tracers(&sim.tracers, &sim.trails)
+        .with_glyphs(glyphs)
+        .with_tube_radius(tube_radius(c));
+    for r in &sim.rods {
+        frame = frame.with_rod(RodView::from(&r.rod));
+    }
+    frame
 }

@@ -697,6 +697,14 @@ impl Renderer {
     }
 }
 
+/// An image as the bytes of the PNG file [`save_png`] writes.
+pub fn encode_png(img: &RgbaImage) -> Result<Vec<u8>> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .context("cannot encode the frame as PNG")?;
+    Ok(out.into_inner())
+}
+
 /// Write an image as PNG.
 pub fn save_png(img: &RgbaImage, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();

@@ -164,6 +164,11 @@ pub struct SimRod {
     pub drive: Option<Drive>,
     /// Each clamp's load at the last step's time level.
     pub clamp_loads: Vec<ClampLoad>,
+    /// Point forces (dyne) and torques (dyne·cm) on the rod's points from
+    /// the program that drives the library (the Python package), added
+    /// every step until changed; None runs none of their code.
+    pub external_force: Option<Vec<DVec3>>,
+    pub external_torque: Option<Vec<DVec3>>,
     loads: Loads,
 }
 
@@ -176,8 +181,31 @@ impl SimRod {
             last_velocity: RodVelocity::default(),
             drive: setup.drive,
             clamp_loads: Vec::new(),
+            external_force: None,
+            external_torque: None,
             loads: Loads::default(),
         }
+    }
+
+    /// Add the external point loads as the densities F/Δs and T/Δs that
+    /// spreading (Δs per point) turns back into F and T; true when a force
+    /// was added (the box then needs its mean velocity held). Divided, not
+    /// multiplied by 1/Δs: a force of b·Δs per point gives the density b of
+    /// `body_force = b` exactly when b is a power of two.
+    fn add_external(&mut self) -> bool {
+        let ds = self.rod.ds;
+        if let Some(t) = &self.external_torque {
+            for (l, tk) in self.loads.torque.iter_mut().zip(t) {
+                *l += *tk / ds;
+            }
+        }
+        let Some(f) = &self.external_force else {
+            return false;
+        };
+        for (l, fk) in self.loads.force.iter_mut().zip(f) {
+            *l += *fk / ds;
+        }
+        true
     }
 
     /// Pairs of points closer along the rod than 4c (the δ support) are
@@ -407,6 +435,9 @@ impl Simulation {
             if let Some(d) = &r.drive {
                 d.apply(&r.rod, t, &mut r.loads, &mut r.clamp_loads);
                 driven = true;
+            }
+            if r.external_force.is_some() || r.external_torque.is_some() {
+                driven |= r.add_external();
             }
         }
         // Contact forces are internal (each pair's add to zero), so they
