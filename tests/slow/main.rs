@@ -12,5 +12,6 @@ mod converge_ladders;
 mod gpu_check;
 mod gpu_runs;
 mod michell;
+mod python_package;
 mod resume;
 mod signals;
