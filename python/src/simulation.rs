@@ -14,9 +14,9 @@ use glam::DVec3;
 use ibrod::device::GpuContext;
 use ibrod::fluid::gpu::fluid::FftKind;
 use ibrod::fluid::{Backend, BackendKind, GpuOptions};
-use ibrod::output::{checkpoint, frames};
+use ibrod::output::{checkpoint, frames, writers};
 use ibrod::render::{self, Renderer};
-use ibrod::run::{Ending, Outcome, Schedule, Simulation as Inner};
+use ibrod::run::{Ending, Outcome, Schedule, Simulation as Inner, checks};
 use ibrod::session::Session;
 use numpy::{PyArray, PyReadonlyArray2};
 use pyo3::exceptions::{PyIndexError, PyKeyError, PyTypeError, PyValueError};
@@ -77,7 +77,8 @@ struct Drawing {
 }
 
 /// A simulation of a scene, stepped from Python: the same step, checks
-/// and state as `ibrod run`, without its output files.
+/// (on the same diagnostic rows) and state as `ibrod run`, without its
+/// output files.
 #[pyclass(module = "ibrod", unsendable)]
 pub struct Simulation {
     session: Session,
@@ -89,10 +90,21 @@ impl Simulation {
         &self.session.sim
     }
 
+    /// The command line's checks on its diagnostic rows' schedule, so a
+    /// run stops (or warns) at the step and for the reason `ibrod run`
+    /// would, and costs what its steps cost; only the files are left out.
     fn wrap(mut sim: Inner, kind: BackendKind, key: &str) -> Simulation {
         sim.scene_key = key.to_string();
+        // The end of a `step(n)` call is no end of the run: no extra row
+        // there (a row's writhe is the dearest thing a step of `quick` does).
+        let rows = Schedule {
+            at_end: false,
+            ..writers::row_schedule(&sim.scene)
+        };
+        let mut session = Session::detached_from(sim, kind, rows);
+        session.runner.checks = checks::standard(None);
         Simulation {
-            session: Session::detached_from(sim, kind, Schedule::NEVER),
+            session,
             drawing: None,
         }
     }
