@@ -183,6 +183,23 @@ pub struct SweepArgs {
     /// Use a non-empty directory that holds no earlier sweep.
     #[arg(long)]
     force: bool,
+    /// Check every case and write the plan (sweep.json) and each case's
+    /// scene (scenes/<case>.toml) into --out; run nothing.
+    #[arg(long, conflicts_with_all = ["case", "collect"])]
+    plan: bool,
+    /// Run one case of the planned sweep in --out (its index or name) into
+    /// its own directory, resuming from its checkpoint; default: the job
+    /// array's SLURM_ARRAY_TASK_ID when no axes are given.
+    #[arg(long, value_name = "K", conflicts_with = "collect")]
+    case: Option<String>,
+    /// Gather the planned sweep in --out from its case directories:
+    /// summary.csv, summary.md, sweep.json's results, montage.png; exits
+    /// non-zero naming every case missing or failed.
+    #[arg(long)]
+    collect: bool,
+    /// Cases to run at once on this machine (the one-command sweep).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
+    jobs: u64,
 }
 
 impl SweepArgs {
@@ -216,12 +233,72 @@ impl SweepArgs {
             .collect()
     }
 
+    /// Whether any axis is given.
+    fn has_axes(&self) -> bool {
+        self.twists.is_some()
+            || self.twist_ratio.is_some()
+            || self.perturbation.is_some()
+            || !self.set.is_empty()
+    }
+
+    /// The planned sweep's directory, which --case and --collect need.
+    fn planned_dir(&self, what: &str) -> Result<PathBuf> {
+        self.out.clone().ok_or_else(|| {
+            anyhow::anyhow!("{what} needs --out DIR, the directory of the planned sweep (ibrod sweep … --out DIR --plan)")
+        })
+    }
+
     pub fn exec(self) -> Result<()> {
+        let array_task = std::env::var("SLURM_ARRAY_TASK_ID")
+            .ok()
+            .filter(|v| !v.trim().is_empty());
+        let case = match (&self.case, array_task) {
+            (Some(k), _) => Some(k.clone()),
+            (None, Some(t)) if !self.has_axes() && !self.plan && !self.collect => Some(t),
+            _ => None,
+        };
+        if let Some(k) = case {
+            return self.run_case(&k);
+        }
+        if self.collect {
+            return self.collect();
+        }
         let sets = self.set_pairs()?;
         let (key, scene) = Scene::load(&self.scene)?;
         let axes = self.axes(sets)?;
         let plan = sweep::Plan::new(&key, scene, axes, self.end)?;
         let dir = self.out.clone().unwrap_or_else(|| sweep::default_dir(&key));
+        if self.plan {
+            // Rod files are relative to the scene file's folder.
+            let path = std::path::Path::new(&self.scene);
+            let base_dir = if path.exists() {
+                path.parent().map(PathBuf::from).unwrap_or_default()
+            } else {
+                PathBuf::new()
+            };
+            let base_dir = if base_dir.as_os_str().is_empty() {
+                PathBuf::from(".")
+            } else {
+                base_dir
+            };
+            let s = sweep::cases::plan_dir(&plan, &dir, &base_dir, self.force)?;
+            println!(
+                "ibrod: planned the sweep of '{key}' in {}: {} case(s) to t = {} s",
+                dir.display(),
+                s.planned.len(),
+                plan.end
+            );
+            for p in &s.planned {
+                println!("  {:>3}  {}  ({})", p.index, p.name, p.scene);
+            }
+            println!(
+                "ibrod: run each with `ibrod sweep --out {} --case K` (K = 0..{}), then `ibrod sweep --out {} --collect`",
+                dir.display(),
+                s.planned.len().saturating_sub(1),
+                dir.display()
+            );
+            return Ok(());
+        }
         catch_signals();
         println!(
             "ibrod: sweep of '{key}', {} case(s) to t = {} s, writing to {}",
@@ -237,7 +314,18 @@ impl SweepArgs {
             }
         };
         let backend = self.backend.backend();
-        match in_loop(|| sweep::run(&plan, &dir, &backend, self.force, &CONTROL, &mut progress)) {
+        let jobs = self.jobs as usize;
+        match in_loop(|| {
+            sweep::run_jobs(
+                &plan,
+                &dir,
+                &backend,
+                self.force,
+                jobs,
+                &CONTROL,
+                &mut progress,
+            )
+        }) {
             Ok(summary) => {
                 print!("{}", sweep::report(&summary, &dir));
                 let stopped: Vec<&str> = summary
@@ -265,6 +353,76 @@ impl SweepArgs {
             }
             Err(e) => Err(e),
         }
+    }
+}
+
+impl SweepArgs {
+    /// `--case K`: one case of the planned sweep, with the run's signals
+    /// (SIGTERM and SIGINT checkpoint and stop; SIGUSR1 checkpoints and
+    /// goes on).
+    fn run_case(&self, key: &str) -> Result<()> {
+        let dir = self.planned_dir("--case")?;
+        catch_signals();
+        let backend = self.backend.backend();
+        let mut last_log = Instant::now();
+        let mut progress = |p: &Progress| {
+            if last_log.elapsed().as_secs_f64() >= 15.0 {
+                last_log = Instant::now();
+                eprintln!("step {}/{}  t = {:.2} s", p.step, p.steps, p.time);
+            }
+        };
+        let (p, done) =
+            in_loop(|| sweep::cases::run_case(&dir, key, &backend, &CONTROL, &mut progress))?;
+        let case_dir = dir.join(&p.name);
+        match done {
+            sweep::cases::CaseDone::AlreadyDone(status) => {
+                println!(
+                    "ibrod: case {} ({}) already ended ({status}) in {}; left as it is",
+                    p.index,
+                    p.name,
+                    case_dir.display()
+                );
+                Ok(())
+            }
+            sweep::cases::CaseDone::Ran(outcome) => {
+                for u in &outcome.unwritten {
+                    eprintln!("ibrod: could not write {u}");
+                }
+                let r = outcome.into_result();
+                match &r {
+                    Ok(()) => println!(
+                        "ibrod: case {} ({}) completed in {}",
+                        p.index,
+                        p.name,
+                        case_dir.display()
+                    ),
+                    Err(e) if interrupted(e).is_some() => eprintln!(
+                        "ibrod: case {} ({}) stopped with a checkpoint; the same command resumes it",
+                        p.index, p.name
+                    ),
+                    Err(_) => {}
+                }
+                r
+            }
+        }
+    }
+
+    /// `--collect`: the summary of the planned sweep's case directories.
+    fn collect(&self) -> Result<()> {
+        let dir = self.planned_dir("--collect")?;
+        let c = sweep::cases::collect(&dir)?;
+        print!("{}", sweep::report(&c.summary, &dir));
+        if c.missing.is_empty() {
+            return Ok(());
+        }
+        for (name, why) in &c.missing {
+            eprintln!("  {name}: {why}");
+        }
+        anyhow::bail!(
+            "{} of {} case(s) missing or failed (listed above); run them with --case and collect again",
+            c.missing.len(),
+            c.summary.planned.len()
+        )
     }
 }
 

@@ -40,6 +40,7 @@ mod several_rods;
 mod shaders;
 mod steric;
 mod sweep;
+mod sweep_cases;
 mod thermal;
 mod vtk;
 mod writhe_method;

@@ -15,3 +15,4 @@ mod michell;
 mod python_package;
 mod resume;
 mod signals;
+mod sweep_case_resume;

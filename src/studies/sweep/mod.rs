@@ -19,6 +19,8 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+pub mod cases;
+
 /// A parameter a sweep can vary.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -450,6 +452,11 @@ pub struct Summary {
     pub end: f64,
     pub backend: String,
     pub cases: Vec<CaseResult>,
+    /// A planned sweep's cases (`--plan`): what `--case` runs and
+    /// `--collect` gathers; empty (and not written) for a sweep run in one
+    /// command.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub planned: Vec<cases::Planned>,
 }
 
 /// What to sweep and how.
@@ -584,6 +591,22 @@ pub fn run(
     stop: &Control,
     progress: &mut dyn FnMut(&str, &Progress),
 ) -> Result<Summary> {
+    run_jobs(plan, dir, backend, force, 1, stop, progress)
+}
+
+/// [`run`] with up to `jobs` cases running at once on this machine (each
+/// its own run, as deterministic as alone: the results are those of one
+/// at a time). With more than one job, progress is reported per case as
+/// it ends.
+pub fn run_jobs(
+    plan: &Plan,
+    dir: &Path,
+    backend: &Backend,
+    force: bool,
+    jobs: usize,
+    stop: &Control,
+    progress: &mut dyn FnMut(&str, &Progress),
+) -> Result<Summary> {
     prepare_dir(dir, force)?;
     same_plan(dir, plan)?;
     let cases = plan.cases();
@@ -596,15 +619,59 @@ pub fn run(
         end: plan.end,
         backend: String::new(),
         cases: Vec::new(),
+        planned: Vec::new(),
     };
     let mut finals: Vec<Option<(Vec<DVec3>, Vec<DMat3>)>> = Vec::new();
     let mut interrupted = None;
-    for (k, (name, row, col, scene)) in cases.iter().enumerate() {
+    let label = |k: usize, name: &str| format!("[{}/{}] {name}", k + 1, cases.len());
+    let run_one = |k: usize, progress: &mut dyn FnMut(&str, &Progress)| {
+        let (name, _, _, scene) = &cases[k];
+        let l = label(k, name);
+        run_or_reuse(
+            scene,
+            &plan.scene_key,
+            &dir.join(name),
+            backend,
+            stop,
+            &mut |p| progress(&l, p),
+        )
+    };
+    // Several at once: every case is run first (in any order), then they
+    // are recorded in case order, as one at a time would.
+    let mut ran: Vec<Option<Result<CaseRun>>> = if jobs > 1 {
+        let slots: Vec<std::sync::Mutex<Option<Result<CaseRun>>>> =
+            cases.iter().map(|_| std::sync::Mutex::new(None)).collect();
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..jobs.min(cases.len()) {
+                s.spawn(|| {
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                        if k >= cases.len() || stop.stop_requested().is_some() {
+                            break;
+                        }
+                        let r = run_one(k, &mut |_, _| {});
+                        *slots[k].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                    }
+                });
+            }
+        });
+        slots
+            .into_iter()
+            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
+            .collect()
+    } else {
+        cases.iter().map(|_| None).collect()
+    };
+    for (k, (name, row, col, _)) in cases.iter().enumerate() {
         let case_dir = dir.join(name);
-        let label = format!("[{}/{}] {name}", k + 1, cases.len());
-        let run = run_or_reuse(scene, &plan.scene_key, &case_dir, backend, stop, &mut |p| {
-            progress(&label, p)
-        })?;
+        let label = label(k, name);
+        let run = match ran[k].take() {
+            Some(r) => r?,
+            // Not run by the jobs: a stop came first.
+            None if jobs > 1 => break,
+            None => run_one(k, progress)?,
+        };
         if run.reused {
             log::info!(
                 "{label}: reusing the completed run in {}",
@@ -634,6 +701,17 @@ pub fn run(
         write_summary(dir, &summary)?;
         if interrupted.is_some() {
             break;
+        }
+    }
+    if interrupted.is_none() && summary.cases.len() < cases.len() {
+        // The jobs stopped on a request before every case ran.
+        if let Some(cause) = stop.stop_requested() {
+            interrupted = Some(crate::run::Interrupted {
+                step: 0,
+                time: 0.0,
+                dir: dir.display().to_string(),
+                cause,
+            });
         }
     }
     match montage(&summary, &finals, &plan.base, &dir.join("montage.png")) {
@@ -707,6 +785,13 @@ pub fn read_info(case_dir: &Path) -> Option<RunInfo> {
     serde_json::from_str(&text).ok()
 }
 
+/// Whether a run's recorded scene is `scene`: by their records (a rod
+/// file's rows are not in run.json, so a scene read back from it has
+/// none, and compares by path, count and length).
+pub fn same_scene(recorded: &Scene, scene: &Scene) -> bool {
+    crate::run::state::scene_hash(recorded) == crate::run::state::scene_hash(scene)
+}
+
 /// The final centreline and triads of a case, when finite.
 pub type Final = Option<(Vec<DVec3>, Vec<DMat3>)>;
 
@@ -716,7 +801,7 @@ pub type Final = Option<(Vec<DVec3>, Vec<DMat3>)>;
 /// an interrupted one is not reused.
 fn reuse(case_dir: &Path, scene: &Scene, kind: BackendKind) -> Option<(CaseResult, Final)> {
     let info = read_info(case_dir)?;
-    if !info.status.is_final() || info.scene != scene.resolved() || info.backend_kind != kind {
+    if !info.status.is_final() || !same_scene(&info.scene, scene) || info.backend_kind != kind {
         return None;
     }
     // With several rods each has its folder of snapshots.
