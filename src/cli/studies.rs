@@ -5,7 +5,7 @@ use crate::fluid::{Advection, BackendKind, delta::KernelShape};
 use crate::run::Progress;
 use crate::scene::Scene;
 use crate::studies::{bench, checkdt, converge, sweep};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -200,6 +200,33 @@ pub struct SweepArgs {
     /// Cases to run at once on this machine (the one-command sweep).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
     jobs: u64,
+    /// With the plan, write DIR/sweep.sbatch (a Slurm job array over the
+    /// cases) and DIR/collect.sbatch (the collection after it).
+    #[arg(long, conflicts_with_all = ["case", "collect"])]
+    slurm: bool,
+    /// Submit both with sbatch (the collection `afterany` the array) and
+    /// print their job ids; implies --slurm.
+    #[arg(long, conflicts_with_all = ["case", "collect"])]
+    submit: bool,
+    /// Array tasks running at once (`--array=0-(n-1)%M`).
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u64).range(1..))]
+    max_parallel: Option<u64>,
+    /// Slurm partition of the array and the collection.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Slurm time limit of each task (`30`, `2:00:00`, `1-0`).
+    #[arg(long, value_name = "LIMIT")]
+    time: Option<String>,
+    /// GPUs per array task (sbatch --gpus-per-task).
+    #[arg(long, value_name = "G")]
+    gpus_per_task: Option<u64>,
+    /// CPUs per array task (sbatch --cpus-per-task).
+    #[arg(long, value_name = "C")]
+    cpus_per_task: Option<u64>,
+    /// Seconds before a task's time limit at which it checkpoints and
+    /// requeues itself.
+    #[arg(long, value_name = "S", default_value_t = 120)]
+    signal_lead: u64,
 }
 
 impl SweepArgs {
@@ -268,7 +295,7 @@ impl SweepArgs {
         let axes = self.axes(sets)?;
         let plan = sweep::Plan::new(&key, scene, axes, self.end)?;
         let dir = self.out.clone().unwrap_or_else(|| sweep::default_dir(&key));
-        if self.plan {
+        if self.plan || self.slurm || self.submit {
             // Rod files are relative to the scene file's folder.
             let path = std::path::Path::new(&self.scene);
             let base_dir = if path.exists() {
@@ -291,12 +318,34 @@ impl SweepArgs {
             for p in &s.planned {
                 println!("  {:>3}  {}  ({})", p.index, p.name, p.scene);
             }
-            println!(
-                "ibrod: run each with `ibrod sweep --out {} --case K` (K = 0..{}), then `ibrod sweep --out {} --collect`",
-                dir.display(),
-                s.planned.len().saturating_sub(1),
-                dir.display()
-            );
+            if !(self.slurm || self.submit) {
+                println!(
+                    "ibrod: run each with `ibrod sweep --out {} --case K` (K = 0..{}), then `ibrod sweep --out {} --collect`",
+                    dir.display(),
+                    s.planned.len().saturating_sub(1),
+                    dir.display()
+                );
+                return Ok(());
+            }
+            let (array, collect) = sweep::cases::write_slurm(&dir, &s, &self.slurm_options()?)?;
+            println!("ibrod: wrote {} and {}", array.display(), collect.display());
+            if self.submit {
+                let (a, c) = sweep::cases::submit(&array, &collect)?;
+                println!(
+                    "ibrod: submitted the array as job {a} and the collection as job {c} (afterany:{a})"
+                );
+                println!(
+                    "ibrod: watch with `squeue -j {a},{c}`; logs in {}; results in {}/summary.md",
+                    dir.join("logs").display(),
+                    dir.display()
+                );
+            } else {
+                println!(
+                    "ibrod: submit with `sbatch --dependency=afterany:$(sbatch --parsable {}) {}`",
+                    array.display(),
+                    collect.display()
+                );
+            }
             return Ok(());
         }
         catch_signals();
@@ -405,6 +454,34 @@ impl SweepArgs {
                 r
             }
         }
+    }
+
+    /// The job scripts' settings from the flags: this ibrod, its backend.
+    fn slurm_options(&self) -> Result<sweep::cases::SlurmOptions> {
+        use clap::ValueEnum;
+        let b = &self.backend;
+        let name = |v: Option<clap::builder::PossibleValue>| v.map(|p| p.get_name().to_string());
+        let mut args = vec!["--backend".to_string()];
+        args.extend(name(b.backend.to_possible_value()));
+        if let Some(a) = &b.gpu.adapter {
+            args.extend(["--adapter".to_string(), a.clone()]);
+        }
+        args.push("--fft".into());
+        args.extend(name(b.gpu.fft.to_possible_value()));
+        if b.gpu.separate_passes {
+            args.push("--separate-passes".into());
+        }
+        Ok(sweep::cases::SlurmOptions {
+            max_parallel: self.max_parallel,
+            partition: self.partition.clone(),
+            time: self.time.clone(),
+            gpus_per_task: self.gpus_per_task,
+            cpus_per_task: self.cpus_per_task,
+            signal_lead: self.signal_lead,
+            ibrod: std::env::current_exe()
+                .context("cannot find this ibrod's path for the job scripts")?,
+            backend_args: args,
+        })
     }
 
     /// `--collect`: the summary of the planned sweep's case directories.

@@ -4,8 +4,8 @@
 //! bit for bit; `--jobs N` runs the one-command sweep's cases at once to
 //! the same bits.
 
-use crate::common;
-use std::path::{Path, PathBuf};
+use crate::common::{self, same_sweep_results as same_results};
+use std::path::Path;
 use std::process::Output;
 
 /// `quick` on a 16³ grid, so four cases of 30 steps take seconds.
@@ -80,65 +80,6 @@ fn names(out: &Path) -> Vec<String> {
         .iter()
         .map(|c| c["name"].as_str().unwrap().to_string())
         .collect()
-}
-
-/// Every file of a case directory but run.json (its clock times differ).
-fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.file_name().unwrap() != "run.json" {
-                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// summary.csv without its wall-time column.
-fn summary_without_wall(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let wall = head.iter().position(|h| *h == "wall_s").unwrap();
-    std::iter::once(head.join(","))
-        .chain(lines.map(|l| {
-            let mut f: Vec<&str> = l.split(',').collect();
-            f.remove(wall);
-            f.join(",")
-        }))
-        .collect()
-}
-
-fn same_results(a: &Path, b: &Path, cases: &[String]) {
-    for name in cases {
-        let (x, y) = (a.join(name), b.join(name));
-        let fx = files(&x);
-        assert_eq!(fx, files(&y), "{name}: the same files");
-        assert!(fx.iter().any(|f| f.starts_with("rod")), "{name}: {fx:?}");
-        for f in fx {
-            assert!(
-                std::fs::read(x.join(&f)).unwrap() == std::fs::read(y.join(&f)).unwrap(),
-                "{name}/{}: not the same bytes",
-                f.display()
-            );
-        }
-    }
-    assert_eq!(summary_without_wall(a), summary_without_wall(b));
-    // montage.png needs a GPU adapter (a software one will do): where one
-    // was drawn, so was the other, the same.
-    for f in ["summary.md", "sweep.json", "montage.png"] {
-        let (x, y) = (std::fs::read(a.join(f)), std::fs::read(b.join(f)));
-        assert_eq!(x.is_ok(), y.is_ok(), "{f} in one only");
-        if f != "sweep.json" {
-            assert!(x.ok() == y.ok(), "{f} differs");
-        }
-    }
 }
 
 #[test]

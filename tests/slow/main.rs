@@ -15,4 +15,5 @@ mod michell;
 mod python_package;
 mod resume;
 mod signals;
+mod slurm_sweep;
 mod sweep_case_resume;

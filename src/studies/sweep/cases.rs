@@ -313,3 +313,197 @@ pub fn collect(dir: &Path) -> Result<Collected> {
     }
     Ok(Collected { summary, missing })
 }
+
+/// What `--slurm` puts in the job scripts.
+#[derive(Clone, Debug, Default)]
+pub struct SlurmOptions {
+    /// Tasks running at once (`--array=0-(n-1)%M`); None: no limit.
+    pub max_parallel: Option<u64>,
+    pub partition: Option<String>,
+    /// A time limit in any form sbatch takes (`30`, `2:00:00`, `1-0`).
+    pub time: Option<String>,
+    pub gpus_per_task: Option<u64>,
+    pub cpus_per_task: Option<u64>,
+    /// Seconds before the time limit at which a task checkpoints and
+    /// requeues itself (`--signal=B:USR1@S`).
+    pub signal_lead: u64,
+    /// The ibrod the tasks run (default: this one), and its backend flags.
+    pub ibrod: PathBuf,
+    pub backend_args: Vec<String>,
+}
+
+/// Quote for a POSIX shell: one word, whatever it holds.
+fn sh(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// Write `dir/sweep.sbatch` (a job array over the planned cases) and
+/// `dir/collect.sbatch` (the collection, to run after it: `afterany`).
+/// Paths in them are absolute, so they run from any folder.
+pub fn write_slurm(dir: &Path, s: &Summary, o: &SlurmOptions) -> Result<(PathBuf, PathBuf)> {
+    let n = s.planned.len();
+    ensure!(n > 0, "a planned sweep with no case has nothing to submit");
+    let abs = dir
+        .canonicalize()
+        .with_context(|| format!("cannot find {}", dir.display()))?;
+    let logs = abs.join("logs");
+    std::fs::create_dir_all(&logs).with_context(|| format!("cannot create {}", logs.display()))?;
+    let name = crate::output::slug(&s.scene_key);
+    let mut head = String::new();
+    let mut common = Vec::new();
+    if let Some(p) = &o.partition {
+        common.push(format!("#SBATCH --partition={p}"));
+    }
+    if let Some(t) = &o.time {
+        common.push(format!("#SBATCH --time={t}"));
+    }
+    let array = match o.max_parallel {
+        Some(m) => format!("0-{}%{m}", n - 1),
+        None => format!("0-{}", n - 1),
+    };
+    head.push_str(&format!(
+        "#!/bin/bash\n\
+         # The {n} case(s) of the planned sweep in {dir} as one job array\n\
+         # (written by `ibrod sweep --plan --slurm`). Submit it, and the collection\n\
+         # after it, with `ibrod sweep --out {dir} --plan --slurm --submit`, or:\n\
+         #   sbatch --dependency=afterany:$(sbatch --parsable {sweep}) {collect}\n\
+         #SBATCH --job-name=ibrod-{name}\n\
+         #SBATCH --array={array}\n\
+         #SBATCH --output={logs}/%A_%a.log\n\
+         #SBATCH --open-mode=append\n\
+         #SBATCH --requeue\n\
+         #SBATCH --signal=B:USR1@{lead}\n",
+        dir = abs.display(),
+        sweep = abs.join("sweep.sbatch").display(),
+        collect = abs.join("collect.sbatch").display(),
+        logs = logs.display(),
+        lead = o.signal_lead,
+    ));
+    for c in &common {
+        head.push_str(c);
+        head.push('\n');
+    }
+    if let Some(g) = o.gpus_per_task {
+        head.push_str(&format!("#SBATCH --gpus-per-task={g}\n"));
+    }
+    if let Some(c) = o.cpus_per_task {
+        head.push_str(&format!("#SBATCH --cpus-per-task={c}\n"));
+    }
+    let backend = o
+        .backend_args
+        .iter()
+        .map(|a| sh(a))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let body = format!(
+        r#"set -u
+ibrod={ibrod}
+dir={dir}
+# SIGTERM (scancel, preemption) reaches ibrod as well: it writes a checkpoint
+# and exits 143; Slurm requeues a preempted task (--requeue) and the task
+# resumes the case from that checkpoint. USR1 comes {lead} s before the time
+# limit, to this shell only: the case is stopped with a checkpoint and this
+# task requeued, to resume where it stopped.
+requeue=0
+trap 'requeue=1; kill -TERM "$pid" 2>/dev/null' USR1
+trap 'kill -TERM "$pid" 2>/dev/null' TERM
+echo "ibrod: case $SLURM_ARRAY_TASK_ID of $dir on $(hostname), job ${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}, restart ${{SLURM_RESTART_COUNT:-0}}"
+"$ibrod" sweep --out "$dir" --case "$SLURM_ARRAY_TASK_ID" {backend} &
+pid=$!
+# A trapped signal ends `wait` early: wait again until ibrod has exited.
+while :; do
+  wait "$pid"
+  rc=$?
+  kill -0 "$pid" 2>/dev/null || break
+done
+if [ "$requeue" = 1 ]; then
+  echo "ibrod: requeueing case $SLURM_ARRAY_TASK_ID before the time limit"
+  scontrol requeue "${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}"
+  exit 0
+fi
+exit "$rc"
+"#,
+        ibrod = sh(&o.ibrod.display().to_string()),
+        dir = sh(&abs.display().to_string()),
+        lead = o.signal_lead,
+    );
+    let sweep = abs.join("sweep.sbatch");
+    write_script(&sweep, &(head + &body))?;
+    let mut collect = format!(
+        "#!/bin/bash\n\
+         # Collects the planned sweep in {dir} once every task of its array has\n\
+         # ended (submit with --dependency=afterany:ARRAY_JOB_ID).\n\
+         #SBATCH --job-name=ibrod-{name}-collect\n\
+         #SBATCH --output={logs}/collect_%j.log\n",
+        dir = abs.display(),
+        logs = logs.display(),
+    );
+    for c in &common {
+        collect.push_str(c);
+        collect.push('\n');
+    }
+    collect.push_str(&format!(
+        "exec {} sweep --out {} --collect\n",
+        sh(&o.ibrod.display().to_string()),
+        sh(&abs.display().to_string())
+    ));
+    let collect_path = abs.join("collect.sbatch");
+    write_script(&collect_path, &collect)?;
+    Ok((sweep, collect_path))
+}
+
+fn write_script(path: &Path, text: &str) -> Result<()> {
+    crate::output::write_atomically(path, |f| {
+        use std::io::Write;
+        f.write_all(text.as_bytes())?;
+        Ok(())
+    })?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755))
+            .with_context(|| format!("cannot make {} executable", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Submit the array and then the collection (`afterany` on the array);
+/// their job ids.
+pub fn submit(sweep: &Path, collect: &Path) -> Result<(String, String)> {
+    let array = sbatch(&[], sweep)?;
+    let dep = format!("--dependency=afterany:{array}");
+    let after = sbatch(&[dep.as_str()], collect)?;
+    Ok((array, after))
+}
+
+fn sbatch(args: &[&str], script: &Path) -> Result<String> {
+    let o = std::process::Command::new("sbatch")
+        .arg("--parsable")
+        .args(args)
+        .arg(script)
+        .output()
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "cannot run sbatch ({e}): --submit needs Slurm's sbatch on PATH; without it, copy {} to a \
+                 login node and submit it there",
+                script.display()
+            )
+        })?;
+    ensure!(
+        o.status.success(),
+        "sbatch {} failed ({}): {}",
+        script.display(),
+        o.status,
+        String::from_utf8_lossy(&o.stderr).trim()
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    // --parsable prints "id" or "id;cluster".
+    let id = out.trim().split(';').next().unwrap_or("").to_string();
+    ensure!(
+        !id.is_empty() && id.chars().all(|c| c.is_ascii_digit()),
+        "sbatch {} printed no job id: '{}'",
+        script.display(),
+        out.trim()
+    );
+    Ok(id)
+}
