@@ -451,3 +451,35 @@ pub fn same_sweep_results(a: &Path, b: &Path, cases: &[String]) {
         }
     }
 }
+
+/// `quick`'s ring on a 16³ grid with 60 points (a sweep case of a few
+/// hundred steps takes a second), its rod snapshots every `rod_every`.
+pub fn ring16_scene(name: &str, rod_every: u64) -> String {
+    format!(
+        r#"
+name = "{name}"
+[domain]
+length = 10.0
+cells = 16
+[fluid]
+density = 1.0
+viscosity = 0.01
+[time]
+dt = 0.01
+end = 100.0
+[[rod]]
+shape = "twisted-ring"
+radius = 2.5
+points = 60
+twists = 3
+perturbation = 0.1
+bend_modulus = 0.3
+twist_modulus = 0.2
+shear_modulus = 54.0
+stretch_modulus = 54.0
+[output]
+diagnostics_every = 10
+rod_every = {rod_every}
+"#
+    )
+}

@@ -8,33 +8,6 @@ use crate::common::{self, same_sweep_results as same_results};
 use std::path::Path;
 use std::process::Output;
 
-/// `quick` on a 16³ grid, so four cases of 30 steps take seconds.
-const SCENE: &str = r#"
-name = "sweep cases"
-[domain]
-length = 10.0
-cells = 16
-[fluid]
-density = 1.0
-viscosity = 0.01
-[time]
-dt = 0.01
-end = 100.0
-[[rod]]
-shape = "twisted-ring"
-radius = 2.5
-points = 60
-twists = 3
-perturbation = 0.1
-bend_modulus = 0.3
-twist_modulus = 0.2
-shear_modulus = 54.0
-stretch_modulus = 54.0
-[output]
-diagnostics_every = 10
-rod_every = 10
-"#;
-
 const AXES: [&str; 8] = [
     "--twists",
     "2,3",
@@ -86,7 +59,7 @@ fn names(out: &Path) -> Vec<String> {
 fn a_planned_sweep_run_case_by_case_collects_to_the_one_command_sweep() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("ring16.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, common::ring16_scene("sweep cases", 10)).unwrap();
     let local = tmp.path().join("local");
     common::succeeded(&sweep(&scene, &local, &[]));
 
@@ -127,7 +100,7 @@ fn a_planned_sweep_run_case_by_case_collects_to_the_one_command_sweep() {
 fn jobs_run_cases_at_once_to_the_same_bits() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("ring16.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, common::ring16_scene("sweep cases", 10)).unwrap();
     let one = tmp.path().join("one");
     let two = tmp.path().join("two");
     common::succeeded(&sweep(&scene, &one, &[]));
@@ -148,7 +121,7 @@ fn jobs_run_cases_at_once_to_the_same_bits() {
 fn planned_sweeps_refuse_what_they_cannot_do() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("ring16.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, common::ring16_scene("sweep cases", 10)).unwrap();
     let dir = tmp.path().join("planned");
     common::succeeded(&sweep(&scene, &dir, &["--plan"]));
     let fails = |o: Output, want: &str| {
@@ -201,7 +174,7 @@ fn a_planned_case_finds_its_rod_file_from_its_own_folder() {
         })
         .collect();
     std::fs::write(src.join("ring.csv"), format!("x,y,z\n{ring}")).unwrap();
-    let text = SCENE.replace(
+    let text = common::ring16_scene("sweep cases", 10).replace(
         "shape = \"twisted-ring\"\nradius = 2.5\npoints = 60\ntwists = 3\nperturbation = 0.1\n",
         "shape = \"file\"\npath = \"ring.csv\"\nclosed = true\n",
     );

@@ -9,36 +9,10 @@
 //! so loudly and passes, unless `IBROD_REQUIRE_SLURM=1` (set by `.ci/run`
 //! after installing it), where it fails instead.
 
-use crate::common::{ibrod, same_sweep_results};
+use crate::common::{self, ibrod, same_sweep_results};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
-
-const SCENE: &str = r#"
-name = "slurm sweep"
-[domain]
-length = 10.0
-cells = 16
-[fluid]
-density = 1.0
-viscosity = 0.01
-[time]
-dt = 0.01
-end = 100.0
-[[rod]]
-shape = "twisted-ring"
-radius = 2.5
-points = 60
-twists = 3
-perturbation = 0.1
-bend_modulus = 0.3
-twist_modulus = 0.2
-shear_modulus = 54.0
-stretch_modulus = 54.0
-[output]
-diagnostics_every = 10
-rod_every = 1000
-"#;
 
 fn required() -> bool {
     std::env::var("IBROD_REQUIRE_SLURM").is_ok_and(|v| v.trim() == "1")
@@ -151,7 +125,7 @@ fn a_sweep_runs_as_a_slurm_job_array_and_survives_a_requeue() {
     let Some(_cluster) = start() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("ring16.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, common::ring16_scene("slurm sweep", 1000)).unwrap();
 
     // Four cases through the array, collected by the dependent job.
     let axes = [

@@ -3,36 +3,10 @@
 //! `--case` again resumes it to exactly the files of the case run by the
 //! one-command sweep.
 
-use crate::common::ibrod;
+use crate::common::{self, ibrod};
 use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
-
-const SCENE: &str = r#"
-name = "case resume"
-[domain]
-length = 10.0
-cells = 16
-[fluid]
-density = 1.0
-viscosity = 0.01
-[time]
-dt = 0.01
-end = 100.0
-[[rod]]
-shape = "twisted-ring"
-radius = 2.5
-points = 60
-twists = 3
-perturbation = 0.1
-bend_modulus = 0.3
-twist_modulus = 0.2
-shear_modulus = 54.0
-stretch_modulus = 54.0
-[output]
-diagnostics_every = 10
-rod_every = 500
-"#;
 
 fn rows(csv: &Path) -> usize {
     std::fs::read_to_string(csv).map_or(0, |t| t.lines().count())
@@ -42,7 +16,7 @@ fn rows(csv: &Path) -> usize {
 fn a_case_stopped_by_sigterm_resumes_to_the_uninterrupted_bits() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("ring.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, common::ring16_scene("case resume", 500)).unwrap();
     let axes = ["--twists", "3", "--end", "30", "--backend", "cpu"];
     let local = tmp.path().join("local");
     let o = ibrod()

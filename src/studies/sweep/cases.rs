@@ -75,15 +75,8 @@ pub fn plan_dir(plan: &Plan, dir: &Path, base_dir: &Path, force: bool) -> Result
         });
     }
     let summary = Summary {
-        ibrod_version: env!("CARGO_PKG_VERSION").into(),
-        scene_key: plan.scene_key.clone(),
-        base: plan.base.resolved(),
-        rows: plan.rows.clone(),
-        cols: plan.cols.clone(),
-        end: plan.end,
-        backend: String::new(),
-        cases: Vec::new(),
         planned,
+        ..Summary::of(plan)
     };
     write_json(dir, &summary)?;
     Ok(summary)

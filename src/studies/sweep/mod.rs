@@ -459,6 +459,23 @@ pub struct Summary {
     pub planned: Vec<cases::Planned>,
 }
 
+impl Summary {
+    /// A plan's record before any case has run.
+    pub fn of(plan: &Plan) -> Summary {
+        Summary {
+            ibrod_version: env!("CARGO_PKG_VERSION").into(),
+            scene_key: plan.scene_key.clone(),
+            base: plan.base.resolved(),
+            rows: plan.rows.clone(),
+            cols: plan.cols.clone(),
+            end: plan.end,
+            backend: String::new(),
+            cases: Vec::new(),
+            planned: Vec::new(),
+        }
+    }
+}
+
 /// What to sweep and how.
 pub struct Plan {
     pub scene_key: String,
@@ -610,17 +627,7 @@ pub fn run_jobs(
     prepare_dir(dir, force)?;
     same_plan(dir, plan)?;
     let cases = plan.cases();
-    let mut summary = Summary {
-        ibrod_version: env!("CARGO_PKG_VERSION").into(),
-        scene_key: plan.scene_key.clone(),
-        base: plan.base.resolved(),
-        rows: plan.rows.clone(),
-        cols: plan.cols.clone(),
-        end: plan.end,
-        backend: String::new(),
-        cases: Vec::new(),
-        planned: Vec::new(),
-    };
+    let mut summary = Summary::of(plan);
     let mut finals: Vec<Option<(Vec<DVec3>, Vec<DMat3>)>> = Vec::new();
     let mut interrupted = None;
     let label = |k: usize, name: &str| format!("[{}/{}] {name}", k + 1, cases.len());
