@@ -218,14 +218,14 @@ pub struct SweepArgs {
     #[arg(long, value_name = "LIMIT")]
     time: Option<String>,
     /// GPUs per array task (sbatch --gpus-per-task).
-    #[arg(long, value_name = "G")]
+    #[arg(long, value_name = "G", value_parser = clap::value_parser!(u64).range(1..))]
     gpus_per_task: Option<u64>,
     /// CPUs per array task (sbatch --cpus-per-task).
-    #[arg(long, value_name = "C")]
+    #[arg(long, value_name = "C", value_parser = clap::value_parser!(u64).range(1..))]
     cpus_per_task: Option<u64>,
     /// Seconds before a task's time limit at which it checkpoints and
     /// requeues itself.
-    #[arg(long, value_name = "S", default_value_t = 120)]
+    #[arg(long, value_name = "S", default_value_t = 120, value_parser = clap::value_parser!(u64).range(1..=65535))]
     signal_lead: u64,
 }
 
@@ -295,6 +295,7 @@ impl SweepArgs {
         let axes = self.axes(sets)?;
         let plan = sweep::Plan::new(&key, scene, axes, self.end)?;
         let dir = self.out.clone().unwrap_or_else(|| sweep::default_dir(&key));
+        self.check_slurm_flags()?;
         if self.plan || self.slurm || self.submit {
             // Rod files are relative to the scene file's folder.
             let path = std::path::Path::new(&self.scene);
@@ -454,6 +455,49 @@ impl SweepArgs {
                 r
             }
         }
+    }
+
+    /// The job scripts' flags do nothing without --slurm: refused, not
+    /// ignored; a time limit is checked for sbatch's forms here, before
+    /// anything is written.
+    fn check_slurm_flags(&self) -> Result<()> {
+        let given: Vec<&str> = [
+            ("--max-parallel", self.max_parallel.is_some()),
+            ("--partition", self.partition.is_some()),
+            ("--time", self.time.is_some()),
+            ("--gpus-per-task", self.gpus_per_task.is_some()),
+            ("--cpus-per-task", self.cpus_per_task.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(f, on)| on.then_some(f))
+        .collect();
+        if !(given.is_empty() || self.slurm || self.submit) {
+            anyhow::bail!(
+                "{} only shape the Slurm job scripts: add --slurm (write them) or --submit (write and submit them)",
+                given.join(", ")
+            );
+        }
+        if let Some(t) = &self.time {
+            let ok = !t.is_empty()
+                && t.chars()
+                    .all(|c| c.is_ascii_digit() || c == ':' || c == '-')
+                && t.split([':', '-']).all(|p| !p.is_empty());
+            anyhow::ensure!(
+                ok,
+                "--time {}: a Slurm time limit is minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS (e.g. 30, 2:00:00, 1-0)",
+                crate::scene::text_echo(t)
+            );
+        }
+        if let Some(p) = &self.partition {
+            anyhow::ensure!(
+                !p.is_empty()
+                    && p.chars()
+                        .all(|c| c.is_ascii_alphanumeric() || "_-.,".contains(c)),
+                "--partition {}: a partition name is letters, digits, '_', '-', '.' (several with ',')",
+                crate::scene::text_echo(p)
+            );
+        }
+        Ok(())
     }
 
     /// The job scripts' settings from the flags: this ibrod, its backend.

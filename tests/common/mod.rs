@@ -483,3 +483,16 @@ rod_every = {rod_every}
 "#
     )
 }
+
+/// The case names in a sweep directory's sweep.json, from its `list`
+/// ("cases": the results; "planned": a planned sweep's cases).
+pub fn sweep_case_names(dir: &Path, list: &str) -> Vec<String> {
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
+    json[list]
+        .as_array()
+        .unwrap_or_else(|| panic!("{}: no '{list}' list", dir.display()))
+        .iter()
+        .map(|c| c["name"].as_str().unwrap().to_string())
+        .collect()
+}

@@ -45,14 +45,7 @@ fn planned(out: &Path, extra: &[&str], env: Option<&str>) -> Output {
 }
 
 fn names(out: &Path) -> Vec<String> {
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
-    json["planned"]
-        .as_array()
-        .expect("a planned sweep lists its cases")
-        .iter()
-        .map(|c| c["name"].as_str().unwrap().to_string())
-        .collect()
+    common::sweep_case_names(out, "planned")
 }
 
 #[test]
@@ -105,14 +98,7 @@ fn jobs_run_cases_at_once_to_the_same_bits() {
     let two = tmp.path().join("two");
     common::succeeded(&sweep(&scene, &one, &[]));
     common::succeeded(&sweep(&scene, &two, &["--jobs", "2"]));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(one.join("sweep.json")).unwrap()).unwrap();
-    let cases: Vec<String> = json["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["name"].as_str().unwrap().to_string())
-        .collect();
+    let cases = common::sweep_case_names(&one, "cases");
     assert_eq!(cases.len(), 4);
     same_results(&one, &two, &cases);
 }
@@ -160,6 +146,25 @@ fn planned_sweeps_refuse_what_they_cannot_do() {
         .output()
         .unwrap();
     fails(o, "holds another sweep");
+    // The job scripts' flags without --slurm, and malformed ones.
+    for (extra, want) in [
+        (
+            &["--plan", "--max-parallel", "2"][..],
+            "only shape the Slurm job scripts",
+        ),
+        (
+            &["--slurm", "--time", "2h"][..],
+            "--time 2h: a Slurm time limit",
+        ),
+        (
+            &["--slurm", "--partition", "gpu;rm"][..],
+            "--partition gpu;rm: a partition name",
+        ),
+        (&["--slurm", "--max-parallel", "0"][..], "--max-parallel"),
+    ] {
+        fails(sweep(&scene, &tmp.path().join("slurm-flags"), extra), want);
+    }
+    assert!(!tmp.path().join("slurm-flags").join("sweep.sbatch").exists());
 }
 
 #[test]

@@ -152,14 +152,7 @@ fn a_sweep_runs_as_a_slurm_job_array_and_survives_a_requeue() {
     let log = std::fs::read_to_string(dir.join("logs").join(format!("collect_{collect}.log")))
         .unwrap_or_default();
     assert!(log.contains("wrote"), "the collection did not run: {log}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(local.join("sweep.json")).unwrap()).unwrap();
-    let cases: Vec<String> = json["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["name"].as_str().unwrap().to_string())
-        .collect();
+    let cases = common::sweep_case_names(&local, "cases");
     assert_eq!(cases.len(), 4);
     same_sweep_results(&local, &dir, &cases);
 
